@@ -56,28 +56,34 @@ static const double z_fig[] = {1.217, 1.474, 2.292, 2.995,  4.134,  4.944,  5.88
 #define FIG_POINTS ((int)(sizeof(t_fig) / sizeof(t_fig[0])))
 
 /*
- * OpenFOAM's interFoam (v1912, Debian 12's openfoam: VOF with air, no-slip
- * walls, water's nu = 1.79e-6 m^2/s, no surface tension) solving the same
- * column, 48 cells across a, in a channel 16 a x 2.5 a: its front Z, the
- * farthest cell with alpha >= 0.5, at the table's and Fig. 3's times.
- * Made by tools/peer/dambreak-openfoam.sh 48.  It is converged: at 24, 36
- * and 48 cells the table's mean lead is +11.5, +11.6 and +11.8 %; the
- * alpha threshold (0.1, 0.9) moves it by 1 %, water at 20 C with
- * sigma = 0.072 N/m by 1.3 %.
+ * OpenFOAM's interFoam (v1912, Debian 12's openfoam: VOF with air, this
+ * test's walls, the floor no-slip and the back and end walls free-slip,
+ * water's nu = 1.79e-6 m^2/s, no surface tension) solving the same column,
+ * 48 cells across a, in a channel 16 a x 2.5 a: its front Z, the farthest
+ * cell with alpha >= 0.5, at the table's and Fig. 3's times.  Made by
+ * tools/peer/dambreak-openfoam.sh 48.  It is converged: the table's mean
+ * lead is +11.5, +11.6, +11.8 % at 24, 36, 48 cells, and from 36 to 48
+ * cells no point moves by more than 1.3 %; the alpha threshold (0.1, 0.9)
+ * moves the mean by 1 %, water at 20 C with sigma = 0.072 N/m by 1.3 %.
  */
 static const double z_peer[] = {1.122, 1.402, 1.717, 1.953, 2.179, 2.417, 2.609, 2.886,
 				3.049, 3.325, 3.534, 3.798, 4.021, 4.221, 4.575};
 static const double z_peer_fig[] = {1.395, 1.743, 2.632,  3.375,  4.602,  5.738,  6.400, 7.577,
-				    8.625, 9.659, 10.581, 11.719, 12.876, 14.034, 14.745};
+				    8.646, 9.659, 10.594, 11.760, 12.688, 13.796, 14.870};
 /*
- * The issue's 5 %, against a converged solver of the same equations: each
- * point of both sets.  Measured at this resolution: at most 3.9 %, at
- * T = 8.63, where interFoam itself moves 2.2 % from 36 to 48 cells.  thaw
- * trails interFoam and converges to it: worst 7.5, 5.4, 4.4, 3.9, 3.9 %
- * and mean -5.0, -3.4, -2.6, -2.1, -1.7 % over both sets at 12, 16, 20,
- * 24, 32 across.
+ * The issue asks for 5 %; against this converged solver of the same
+ * equations each point of both sets is held to 4 %, and the mean
+ * difference to [-3 %, -1 %]: the measured worst 3.0 %, mean -2.0 %, with
+ * about 1 % of room, so a change that moves the front by more than that
+ * fails either way.  thaw trails interFoam and converges to it: worst 7.0,
+ * 5.2, 4.0, 3.0, 2.6 % and mean -4.9, -3.3, -2.5, -2.0, -1.6 % over both
+ * sets at 12, 16, 20, 24, 32 across.  2.5 times the damping (alpha = 0.1
+ * instead of 0.04) slows the front by 1 % (worst 4.6 %, mean -3.1 %) and
+ * fails both.
  */
-#define PEER_REL 0.05
+#define PEER_REL     0.04
+#define PEER_MEAN_LO -0.03
+#define PEER_MEAN_HI -0.01
 /*
  * Against the experiment itself the front leads (docs/water.md): interFoam
  * by up to 19.2 % (T = 1.19) and 11.8 % on average over the table, this run
@@ -103,7 +109,7 @@ static const double h_data[] = {0.94, 0.89, 0.83, 0.78, 0.72, 0.67, 0.61, 0.56,
  * While the column collapses (H >= 0.56, the column still 27 particles
  * high or more at 24 across) the height is within 5 %: measured at most
  * 2.1 % at 8 to 24 across (2.4 % at 32), with no time offset, and
- * interFoam's is within 1.9 % too.  Below that the column falls from 27 to
+ * interFoam's is within 3.5 % too.  Below that the column falls from 27 to
  * 5 particles high and is resolved to about a particle (measured up to
  * 12.9 % at 24 across): those points are held to 25 %.
  */
@@ -165,7 +171,8 @@ int main(void)
 
 	/* one run through the times of the three sets, in order */
 	double scale = sqrt(2.0 * g / A), t = 0.0;
-	double worst = 0.0, mean = 0.0, fig = 0.0, peer = 0.0, h_worst = 0.0, h_layer = 0.0;
+	double worst = 0.0, mean = 0.0, fig = 0.0, peer = 0.0, peer_mean = 0.0;
+	double h_worst = 0.0, h_layer = 0.0;
 	int k = 0, m = 0, h = 0;
 	while (k < POINTS || m < FIG_POINTS || h < H_POINTS) {
 		/* the next time, as T = t sqrt(2 g / a), of each set */
@@ -195,6 +202,7 @@ int main(void)
 			CHECK(fabs(ep) <= PEER_REL);
 			CHECK(fabs(e) <= POINT_REL);
 			peer = fmax(peer, fabs(ep));
+			peer_mean += ep / (POINTS + FIG_POINTS);
 			if (table) {
 				worst = fmax(worst, fabs(e));
 				mean += e / POINTS;
@@ -219,11 +227,13 @@ int main(void)
 		}
 	}
 	fprintf(stderr,
-		"interFoam: worst %.1f %%; Martin & Moyce: table worst %.1f %%, mean %+.1f %%, "
+		"interFoam: worst %.1f %%, mean %+.1f %%; Martin & Moyce: table worst %.1f %%, "
+		"mean %+.1f %%, "
 		"Fig. 3 mean %+.1f %%; height: collapse worst %.1f %%, layer worst %.1f %% "
 		"(%u particles)\n",
-		100.0 * peer, 100.0 * worst, 100.0 * mean, 100.0 * fig, 100.0 * h_worst,
-		100.0 * h_layer, w->count);
+		100.0 * peer, 100.0 * peer_mean, 100.0 * worst, 100.0 * mean, 100.0 * fig,
+		100.0 * h_worst, 100.0 * h_layer, w->count);
+	CHECK(peer_mean >= PEER_MEAN_LO && peer_mean <= PEER_MEAN_HI);
 	CHECK(w->count == n);
 	thaw_water_free(w);
 	return thaw_test_done();

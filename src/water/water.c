@@ -259,8 +259,8 @@ enum thaw_status water_setup(const struct water_lattice *lat, const struct thaw_
 	k->eos_b = (float)(rho0 * c * c / 7.0);
 	k->nu = (float)nu;
 	/* The floor's no-slip friction takes the physical viscosity only: the
-	 * alpha term is a numerical damping, ~200 times water's nu in the dam
-	 * break, and as wall friction it would stop a thin sheet (see
+	 * alpha term is a numerical damping, 100-200 times water's nu in
+	 * the dam break, and as wall friction it would stop a thin sheet (see
 	 * thaw_water_image_force). */
 	k->nu_wall = (p.flags & THAW_WATER_SLIP_FLOOR) ? 0.0f : p.viscosity;
 	k->eta2 = (float)(0.01 * hs * hs);

@@ -1,14 +1,18 @@
 #!/bin/bash
 # dambreak-openfoam.sh N [SIGMA NU] — the peer run behind docs/water.md's
 # "interFoam" dam-break table: Martin & Moyce's n^2 = 2 column (a = 2.25 in)
-# in OpenFOAM's interFoam (VOF, water and air, no-slip walls), N cells
-# across the column, in a channel 16 a long and 2.5 a high, one cell deep.
+# in OpenFOAM's interFoam (VOF, water and air), N cells across the column,
+# in a channel 16 a long and 2.5 a high, one cell deep.  The walls are
+# thaw's: the floor no-slip, the back and end walls free-slip.
 # SIGMA (N/m, default 0: thaw's test runs without tension) and NU (m^2/s,
 # default 1.79e-6, thaw's water) are the water's.  Needs Debian's openfoam
 # package (not a thaw dependency; CI never runs this).  Prints Z(T) and the
 # residual height H(T) every 2.5 ms, then the errors against Martin & Moyce.
+# The case is written to a temporary folder and removed at the end; at 48
+# cells it runs 32 min on one core.
 set -eu
-N=$1
+N=${1:?usage: dambreak-openfoam.sh N [SIGMA NU]}
+case $N in '' | *[!0-9]*) echo "dambreak-openfoam: N must be a whole number, not '$N'" >&2; exit 2 ;; esac
 SIG=${2:-0}
 NU=${3:-1.79e-6}
 here=$(cd "$(dirname "$0")" && pwd)
@@ -24,12 +28,13 @@ mkdir -p "$d/system" "$d/constant" "$d/0"
 foam_header() { printf 'FoamFile { version 2.0; format ascii; class %s; object %s; }\n' "$1" "$2"; }
 
 { foam_header dictionary blockMeshDict; cat <<E; } >"$d/system/blockMeshDict"
-convertToMeters 1;
+scale 1;
 vertices ( (0 0 0) ($LX 0 0) ($LX $LY 0) (0 $LY 0) (0 0 $DZ) ($LX 0 $DZ) ($LX $LY $DZ) (0 $LY $DZ) );
 blocks ( hex (0 1 2 3 4 5 6 7) ($NX $NY 1) simpleGrading (1 1 1) );
 edges ();
 boundary (
-  walls { type wall; faces ( (0 4 7 3) (1 2 6 5) (0 1 5 4) ); }
+  floor { type wall; faces ( (0 1 5 4) ); }
+  sides { type wall; faces ( (0 4 7 3) (1 2 6 5) ); }
   atmosphere { type patch; faces ( (3 7 6 2) ); }
   frontBack { type empty; faces ( (0 3 2 1) (4 5 6 7) ); }
 );
@@ -38,7 +43,7 @@ E
 { foam_header dictionary controlDict; cat <<E; } >"$d/system/controlDict"
 application interFoam; startFrom startTime; startTime 0; stopAt endTime; endTime 0.50;
 deltaT 1e-5; writeControl adjustableRunTime; writeInterval 0.0025; purgeWrite 0;
-writeFormat ascii; writePrecision 6; writeCompression off; timeFormat general; timePrecision 6;
+writeFormat ascii; writePrecision 6; writeCompression on; timeFormat general; timePrecision 6;
 runTimeModifiable no; adjustTimeStep yes; maxCo 0.25; maxAlphaCo 0.25; maxDeltaT 1e-3;
 E
 { foam_header dictionary fvSchemes; cat <<E; } >"$d/system/fvSchemes"
@@ -76,20 +81,21 @@ E
 { foam_header dictionary turbulenceProperties; echo 'simulationType laminar;'; } >"$d/constant/turbulenceProperties"
 { foam_header volScalarField alpha.water; cat <<E; } >"$d/0/alpha.water"
 dimensions [0 0 0 0 0 0 0]; internalField uniform 0;
-boundaryField { walls { type zeroGradient; } atmosphere { type inletOutlet; inletValue uniform 0; value uniform 0; }
+boundaryField { "(floor|sides)" { type zeroGradient; } atmosphere { type inletOutlet; inletValue uniform 0; value uniform 0; }
   frontBack { type empty; } }
 E
 { foam_header volScalarField p_rgh; cat <<E; } >"$d/0/p_rgh"
 dimensions [1 -1 -2 0 0 0 0]; internalField uniform 0;
-boundaryField { walls { type fixedFluxPressure; value uniform 0; } atmosphere { type totalPressure; p0 uniform 0; }
+boundaryField { "(floor|sides)" { type fixedFluxPressure; value uniform 0; } atmosphere { type totalPressure; p0 uniform 0; }
   frontBack { type empty; } }
 E
 { foam_header volVectorField U; cat <<E; } >"$d/0/U"
 dimensions [0 1 -1 0 0 0 0]; internalField uniform (0 0 0);
-boundaryField { walls { type noSlip; } atmosphere { type pressureInletOutletVelocity; value uniform (0 0 0); }
+boundaryField { floor { type noSlip; } sides { type slip; } atmosphere { type pressureInletOutletVelocity; value uniform (0 0 0); }
   frontBack { type empty; } }
 E
 
-(cd "$d" && blockMesh >log.blockMesh && setFields >log.setFields && interFoam >log.interFoam) ||
-	{ echo "dambreak-openfoam: OpenFOAM failed; logs in $d" >&2; trap - EXIT; exit 1; }
-python3 "$here/dambreak_front.py" "$d" "$NX" "$NY"
+keep() { trap - EXIT; echo "dambreak-openfoam: $1; the case is left in $d" >&2; exit 1; }
+(cd "$d" && blockMesh >log.blockMesh 2>&1 && setFields >log.setFields 2>&1 &&
+	interFoam >log.interFoam 2>&1) || keep "OpenFOAM failed (log.* there)"
+python3 "$here/dambreak_front.py" "$d" "$NX" "$NY" || keep "reading the fields failed"

@@ -7,6 +7,7 @@ data live in one place).
 Front: the farthest leading face of a cell with alpha >= 0.5 in any row.
 Height: the liquid in the first column of cells, sum(alpha) dy, against
 the back wall (thaw's test: the particles closer than dx to it)."""
+import gzip
 import math
 import os
 import re
@@ -26,7 +27,7 @@ def test_arrays():
 
 
 def alpha(path, cells):
-    s = open(path).read()
+    s = (gzip.open(path + ".gz", "rt") if os.path.exists(path + ".gz") else open(path)).read()
     s = s[s.index("internalField"):]
     if "nonuniform" not in s.split("\n", 1)[0]:
         return None  # a uniform field: no water yet
