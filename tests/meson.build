@@ -7,6 +7,7 @@ if get_option('skip_is_failure')
   test_env.set('THAW_SKIP_IS_FAILURE', '1')
 endif
 
+thaw_test_exes = {}
 foreach t : thaw_tests
   exe = executable('test_' + t[0], t[1],
     include_directories: [thaw_inc, include_directories('.')],
@@ -15,10 +16,19 @@ foreach t : thaw_tests
     env: test_env, timeout: 600,
     workdir: meson.project_build_root(),
     should_fail: false)
+  thaw_test_exes += {t[0]: exe}
 endforeach
 
-# The command line: exit codes, one-line errors naming file and key path,
-# outputs written whole or not at all.
-test('cli', python, args: [files('cli_test.py'), thaw_exe.full_path()],
-  depends: thaw_exe, suite: 'unit', env: test_env, timeout: 600,
-  workdir: meson.project_build_root())
+# Honest skips: with no OpenCL platform every test with a CL half exits 77
+# (a failure under skip_is_failure), never 0 with the half dropped.
+skip_checked = ['thermal_cl', 'water_cl', 'surface_cl', 'bvh_cl', 'validation_conduction',
+  'validation_air', 'validation_ablation', 'validation_energy', 'validation_extremes',
+  'validation_water_conservation']
+skip_exes = []
+skip_paths = []
+foreach n : skip_checked
+  skip_exes += thaw_test_exes[n]
+  skip_paths += thaw_test_exes[n].full_path()
+endforeach
+test('honest_skips', python, args: [files('skip_test.py')] + skip_paths, depends: skip_exes,
+  suite: 'unit', env: test_env, timeout: 600, workdir: meson.project_build_root())

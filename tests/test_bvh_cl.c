@@ -15,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cltest.h"
 #include "testutil.h"
 
 static uint64_t rng_state = 0x2545f4914f6cdd1dull;
@@ -241,16 +242,13 @@ int main(void)
 {
 	struct ctx x = {0};
 	struct thaw_error err = {0};
-	enum thaw_status st = thaw_cl_create(&(struct thaw_cl_desc){0}, &x.cl, &err);
-	if (st == THAW_ERR_NO_DEVICE)
-		SKIP("no OpenCL device: %s", err.message);
-	CHECK(st == THAW_OK);
-	if (st)
+	x.cl = thaw_test_cl();
+	if (!x.cl)
 		return thaw_test_done();
 	fprintf(stderr, "OpenCL: %s\n", thaw_cl_describe(x.cl));
 	x.c = thaw_cl_context(x.cl);
 	x.q = thaw_cl_queue(x.cl);
-	st = thaw_bvh_cl_create(x.cl, &x.bc, &err);
+	enum thaw_status st = thaw_bvh_cl_create(x.cl, &x.bc, &err);
 	CHECK(st == THAW_OK);
 	if (st) {
 		thaw_error_print(&err, stderr);

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cltest.h"
 #include "testutil.h"
 #include "thaw/surface.h"
 
@@ -197,13 +198,8 @@ static void test_empty(struct thaw_cl *cl, struct lattice *l)
 
 int main(void)
 {
-	struct thaw_cl *cl = NULL;
-	struct thaw_error err = {0};
-	enum thaw_status st = thaw_cl_create(NULL, &cl, &err);
-	if (st == THAW_ERR_NO_DEVICE)
-		SKIP("no OpenCL device");
-	CHECK(st == THAW_OK);
-	if (st)
+	struct thaw_cl *cl = thaw_test_cl();
+	if (!cl)
 		return thaw_test_done();
 	fprintf(stderr, "device: %s\n", thaw_cl_describe(cl));
 	struct lattice *l = malloc(sizeof(*l));

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "thaw/thermal.h"
+#include "cltest.h"
 #include "testutil.h"
 
 #include "../src/thermal/ice_block.h"
@@ -198,13 +199,8 @@ out:
 
 int main(void)
 {
-	struct thaw_cl *cl = NULL;
-	struct thaw_error err = {0};
-	enum thaw_status rc = thaw_cl_create(&(struct thaw_cl_desc){0}, &cl, &err);
-	if (rc == THAW_ERR_NO_DEVICE)
-		SKIP("no OpenCL device: %s", err.message);
-	CHECK(rc == THAW_OK);
-	if (rc != THAW_OK)
+	struct thaw_cl *cl = thaw_test_cl();
+	if (!cl)
 		return thaw_test_done();
 	fprintf(stderr, "device: %s (%s)\n", thaw_cl_describe(cl),
 	        exact_device(cl) ? "bit for bit" : "within tolerance");

@@ -6,6 +6,7 @@
 #include <math.h>
 
 #include "thaw/thermal.h"
+#include "cltest.h"
 #include "testutil.h"
 
 #include "../src/thermal/thermal_validate.h"
@@ -30,9 +31,7 @@ static void ablation(struct thaw_cl *cl, float dt)
 
 int main(void)
 {
-	struct thaw_cl *cl = NULL;
-	if (thaw_cl_create(&(struct thaw_cl_desc){0}, &cl, NULL) != THAW_OK)
-		cl = NULL;
+	struct thaw_cl *cl = thaw_test_cl();
 	ablation(NULL, 1.0f);
 	ablation(NULL, 0.25f);
 	if (cl)

@@ -6,6 +6,7 @@
 #include <math.h>
 
 #include "thaw/thermal.h"
+#include "cltest.h"
 #include "testutil.h"
 
 #include "../src/thermal/thermal_validate.h"
@@ -31,9 +32,7 @@ static void lumped(struct thaw_cl *cl, float t0, float t_air, const char *what)
 
 int main(void)
 {
-	struct thaw_cl *cl = NULL;
-	if (thaw_cl_create(&(struct thaw_cl_desc){0}, &cl, NULL) != THAW_OK)
-		cl = NULL;
+	struct thaw_cl *cl = thaw_test_cl();
 	/* Both stay below 0 °C: -30 °C ice in -5 °C air, -5 °C in -40 °C. */
 	lumped(NULL, 243.15f, 268.15f, "heating");
 	lumped(NULL, 268.15f, 233.15f, "cooling");

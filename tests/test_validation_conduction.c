@@ -8,6 +8,7 @@
 #include <stdlib.h>
 
 #include "thaw/thermal.h"
+#include "cltest.h"
 #include "testutil.h"
 
 #include "../src/thermal/ice_block.h"
@@ -24,14 +25,6 @@
 /* The thesis's operator stops converging: from 16 to 32 per delta its
  * error falls by less than this factor (measured 1.005). */
 #define NO_CONVERGENCE 1.2
-
-static struct thaw_cl *cl_or_null(void)
-{
-	struct thaw_cl *cl = NULL;
-	if (thaw_cl_create(&(struct thaw_cl_desc){0}, &cl, NULL) != THAW_OK)
-		return NULL;
-	return cl;
-}
 
 static void sweep(struct thaw_cl *cl, enum thaw_conduction model, int width, double *l2)
 {
@@ -104,7 +97,7 @@ static void test_dt_sweep(void)
 
 int main(void)
 {
-	struct thaw_cl *cl = cl_or_null();
+	struct thaw_cl *cl = thaw_test_cl();
 	test_convergence(NULL);
 	/* The CL path is the same maths: where OpenCL exists it must
 	 * converge the same (bit for bit on PoCL: docs/validation.md). */

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 
 #include "thaw/thermal.h"
+#include "cltest.h"
 #include "testutil.h"
 
 #include "../src/thermal/ice_block.h"
@@ -65,9 +66,7 @@ static void run(struct thaw_cl *cl, enum thaw_conduction model, int per_call)
 
 int main(void)
 {
-	struct thaw_cl *cl = NULL;
-	if (thaw_cl_create(&(struct thaw_cl_desc){0}, &cl, NULL) != THAW_OK)
-		cl = NULL;
+	struct thaw_cl *cl = thaw_test_cl();
 	run(NULL, THAW_CONDUCTION_SPH, 60);
 	run(NULL, THAW_CONDUCTION_SPH, 600);
 	/* Eq. 3.1 as printed uses C_d of particle i alone: between ice and a

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 
 #include "thaw/thermal.h"
+#include "cltest.h"
 #include "testutil.h"
 
 #include "../src/thermal/ice_block.h"
@@ -137,8 +138,7 @@ static void test_zero_photons(void)
 
 int main(void)
 {
-	if (thaw_cl_create(&(struct thaw_cl_desc){0}, &cl, NULL) != THAW_OK)
-		cl = NULL;
+	cl = thaw_test_cl();
 	test_hot_sources();
 	test_hot_air();
 	test_cold_ice();

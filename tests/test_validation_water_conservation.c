@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cltest.h"
 #include "testutil.h"
 #include "thaw/water.h"
 
@@ -122,15 +123,9 @@ static void run_cl(struct thaw_cl *cl)
 int main(void)
 {
 	run_ref();
-	struct thaw_error err = {0};
-	struct thaw_cl *cl = NULL;
-	if (thaw_cl_create(&(struct thaw_cl_desc){0}, &cl, &err) != THAW_OK) {
-		/* a failed C half must not hide behind the skip */
-		if (thaw_test_failures)
-			return thaw_test_done();
-		SKIP("no OpenCL device for the CL half: %s", err.message);
-	}
-	run_cl(cl);
+	struct thaw_cl *cl = thaw_test_cl();
+	if (cl)
+		run_cl(cl);
 	thaw_cl_destroy(cl);
 	return thaw_test_done();
 }

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cltest.h"
 #include "testutil.h"
 #include "thaw/water.h"
 
@@ -314,10 +315,9 @@ static void test_coast(struct thaw_cl *cl, int ieee)
 
 int main(void)
 {
-	struct thaw_error err = {0};
-	struct thaw_cl *cl = NULL;
-	if (thaw_cl_create(&(struct thaw_cl_desc){0}, &cl, &err) != THAW_OK)
-		SKIP("no OpenCL device: %s", err.message);
+	struct thaw_cl *cl = thaw_test_cl();
+	if (!cl)
+		return thaw_test_done();
 	int ieee = ieee_device(cl);
 	fprintf(stderr, "%s, correctly rounded divide/sqrt: %s\n", thaw_cl_describe(cl),
 		ieee ? "yes" : "no");

@@ -15,6 +15,8 @@
 #define THAW_TEST_SKIP 77
 
 static int thaw_test_failures;
+/* A part of the test could not run for want of a device (thaw_test_skip_part). */
+static int thaw_test_skipped;
 
 #define CHECK(cond)                                                          \
 	do {                                                                 \
@@ -55,11 +57,28 @@ static int thaw_test_failures;
 		exit(getenv("THAW_SKIP_IS_FAILURE") ? 1 : THAW_TEST_SKIP);   \
 	} while (0)
 
+/* A part of the test (its CL half, say) cannot run because the device it
+ * needs is missing: the rest still runs, and thaw_test_done() then reports
+ * the whole test as skipped (77, or a failure under THAW_SKIP_IS_FAILURE),
+ * so a skipped half is never a silent pass.  Only a missing device may
+ * skip; any other set-up error is a failed check. */
+static inline void thaw_test_skip_part(const char *what, const char *why)
+{
+	fprintf(stderr, "SKIP: %s: %s\n", what, why ? why : "");
+	thaw_test_skipped = 1;
+}
+
+/* Exit status of a test: 1 if a check failed, else the skip code if a part
+ * was skipped, else 0. */
 static inline int thaw_test_done(void)
 {
-	if (thaw_test_failures)
+	if (thaw_test_failures) {
 		fprintf(stderr, "%d check(s) failed\n", thaw_test_failures);
-	return thaw_test_failures ? 1 : 0;
+		return 1;
+	}
+	if (thaw_test_skipped)
+		return getenv("THAW_SKIP_IS_FAILURE") ? 1 : THAW_TEST_SKIP;
+	return 0;
 }
 
 #endif

@@ -151,11 +151,11 @@ enum thaw_status thaw_cl_create(const struct thaw_cl_desc *desc, struct thaw_cl 
 err_queue:
 	clReleaseContext(cl->context);
 	free(cl);
-	return thaw_error_set(err, THAW_ERR_NO_DEVICE, NULL, 0, 0, NULL,
+	return thaw_error_set(err, THAW_ERR_DEVICE, NULL, 0, 0, NULL,
 	                      "OpenCL: cannot create a command queue: %s", thaw_cl_strerror(rc));
 err_context:
 	free(cl);
-	return thaw_error_set(err, THAW_ERR_NO_DEVICE, NULL, 0, 0, NULL,
+	return thaw_error_set(err, THAW_ERR_DEVICE, NULL, 0, 0, NULL,
 	                      "OpenCL: cannot create a context: %s", thaw_cl_strerror(rc));
 }
 
