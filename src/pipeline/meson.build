@@ -7,4 +7,7 @@ thaw_pipeline_dep = declare_dependency(link_with: thaw_pipeline_lib, include_dir
                  thaw_surface_dep, thaw_bvh_dep, thaw_image_dep, thaw_trace_dep, json_dep])
 thaw_tests += [
   ['golden', files('../../tests/test_golden.c'), 'golden', [thaw_pipeline_dep, thaw_image_dep], []],
+  # Simulated frames against colours and silhouettes worked out by hand.
+  ['reference_frames', files('../../tests/test_reference_frames.c'), 'golden',
+   [thaw_pipeline_dep, thaw_image_dep], []],
 ]

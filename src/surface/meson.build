@@ -16,3 +16,6 @@ thaw_tests += [
 # Extract time, C twin vs OpenCL, for 32^3 and 64^3 lattices: meson test --benchmark.
 benchmark('surface_bench', executable('bench_surface', 'bench_surface.c',
     dependencies: [thaw_surface_dep]), timeout: 600)
+# Eqs. 3.16-3.19 against crossings worked out by hand.
+thaw_tests += [['reference_surface', files('../../tests/test_reference_surface.c'), 'unit',
+  [thaw_surface_dep], []]]
