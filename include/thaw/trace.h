@@ -99,4 +99,50 @@ enum thaw_status thaw_trace_ref_render(const struct thaw_scene *scene,
 				       const struct thaw_trace_frame *f, uint8_t *rgb,
 				       struct thaw_error *err);
 
+/* The C twin's probe: one ray through the very trace() the renderer runs,
+ * with every ray it spawns written down (tests/test_reference_trace.c). */
+#define THAW_TRACE_LOG_MAX 64
+
+/* How a segment was spawned. */
+enum thaw_trace_seg_kind {
+	THAW_TRACE_SEG_PRIMARY,
+	THAW_TRACE_SEG_REFLECTED, /* Eq. 4.8, pushed on the ray stack */
+	THAW_TRACE_SEG_REFRACTED, /* Eq. 4.9, replaced its parent */
+};
+
+/* What a segment met. */
+enum thaw_trace_seg_end {
+	THAW_TRACE_END_SKY,
+	THAW_TRACE_END_FLOOR,
+	THAW_TRACE_END_ICE,
+	THAW_TRACE_END_WATER,
+};
+
+struct thaw_trace_seg {
+	float o[3], d[3]; /* origin (stepped 0.1 mm off its surface), unit direction */
+	float w;	  /* throughput: its share of the pixel */
+	int depth;	  /* 0 for the primary ray */
+	int parent;	  /* index of the segment that spawned it; -1 for the primary */
+	int kind;	  /* enum thaw_trace_seg_kind */
+	int end;	  /* enum thaw_trace_seg_end */
+	float t;	  /* distance along d to what it met; 0 for the sky */
+};
+
+struct thaw_trace_ray_log {
+	int n;	     /* segments in seg[], in the order trace() spawned them */
+	int dropped; /* spawned past seg[]'s end; they would have been seg[n], seg[n + 1], ... */
+	struct thaw_trace_seg seg[THAW_TRACE_LOG_MAX];
+};
+
+/** Trace one ray from o along d (normalised here) through the C twin's
+ *  trace(), exactly as a pixel's primary ray: rgb gets its linear colour
+ *  (before clamping and sRGB), and log, if not NULL, every segment (it is
+ *  cleared first; rays the tracer drops for max_depth or min_intensity are
+ *  never spawned, so never logged).  Same inputs and errors as
+ *  thaw_trace_ref_render; render.width/height are only validated. */
+enum thaw_status thaw_trace_ref_ray(const struct thaw_scene *scene,
+				    const struct thaw_trace_frame *f, const float o[3],
+				    const float d[3], float rgb[3], struct thaw_trace_ray_log *log,
+				    struct thaw_error *err);
+
 #endif

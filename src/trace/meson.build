@@ -16,6 +16,8 @@ thaw_tests += [
   ['trace_unit', files('../../tests/test_trace.c'), 'unit', [thaw_trace_dep, trace_fixture_dep], []],
   ['trace_gl', files('../../tests/test_trace_gl.c'), 'gl', [thaw_trace_dep, trace_fixture_dep], []],
 ]
+thaw_tests += [['reference_trace', files('../../tests/test_reference_trace.c'), 'unit',
+  [thaw_trace_dep, trace_fixture_dep], []]]
 trace_bench_exe = executable('bench_trace', files('../../tests/test_trace_gl.c'),
   include_directories: [thaw_inc, include_directories('../../tests')],
   dependencies: [thaw_trace_dep, trace_fixture_dep], build_by_default: false)

@@ -4,7 +4,8 @@
  * the same order; the shader's compile-time switches are the run-time
  * p->flags here (THAW_WATER: p->wcounts[0] > 0, the frames trace_gl.c runs
  * the water variant for).  Keep the two in step: tests/test_trace_gl.c
- * compares them.
+ * compares them.  The probe (thaw_trace_ref_ray, ctx.log) is the one
+ * addition without a namesake: it only writes down the rays trace() spawns.
  */
 #include "thaw/trace.h"
 
@@ -22,6 +23,7 @@ struct ray {
 	thaw_f3 o, d;
 	float w; /* throughput: share of this ray in the pixel */
 	int depth;
+	int id; /* its segment in ctx.log (thaw_trace_ref_ray); unused without one */
 };
 
 struct ctx {
@@ -31,6 +33,8 @@ struct ctx {
 	const float *s; /* water spheres, 4 floats each */
 	const struct thaw_trace_node *snodes;
 	int water; /* THAW_WATER */
+	/* thaw_trace_ref_ray's probe; NULL when rendering */
+	struct thaw_trace_ray_log *log;
 };
 
 static thaw_f3 v3(const float a[4])
@@ -311,6 +315,42 @@ static float fresnel(float n1, float n2, float cos_c)
 	return r0 + (1.0f - r0) * (m * m * m * m * m);
 }
 
+/* The probe (c->log set): write down a ray as it is spawned; its id is its
+ * index in log->seg, also once seg[] is full. */
+static int log_spawn(const struct ctx *c, const struct ray *r, int parent, int kind)
+{
+	struct thaw_trace_ray_log *L = c->log;
+	int id = L->n + L->dropped;
+	if (L->n == THAW_TRACE_LOG_MAX) {
+		L->dropped++;
+		return id;
+	}
+	struct thaw_trace_seg *g = &L->seg[L->n++];
+	thaw_f3_store(g->o, 0, r->o);
+	thaw_f3_store(g->d, 0, r->d);
+	g->w = r->w;
+	g->depth = r->depth;
+	g->parent = parent;
+	g->kind = kind;
+	g->end = -1;
+	g->t = 0.0f;
+	return id;
+}
+
+/* The probe: what ray id met (the floor at tf, else ice or water at t, else
+ * the sky), as trace() decides it. */
+static void log_end(const struct ctx *c, int id, float tf, int tri, int sph, float t)
+{
+	if (id >= c->log->n)
+		return;
+	struct thaw_trace_seg *g = &c->log->seg[id];
+	g->end = tf > 0.0f  ? THAW_TRACE_END_FLOOR
+		 : tri >= 0 ? THAW_TRACE_END_ICE
+		 : sph >= 0 ? THAW_TRACE_END_WATER
+			    : THAW_TRACE_END_SKY;
+	g->t = tf > 0.0f ? tf : g->end == THAW_TRACE_END_SKY ? 0.0f : t;
+}
+
 /* Iterative Whitted tracing (thesis 4.3): reflections go on an explicit stack,
  * refraction replaces the current ray, and a ray ends below min_intensity or
  * past max_depth; then the next one is popped. */
@@ -321,7 +361,9 @@ static thaw_f3 trace(const struct ctx *c, thaw_f3 o, thaw_f3 d)
 	const int stack_size = max_depth > 0 ? max_depth : 1;
 	struct ray stack[THAW_TRACE_MAX_DEPTH > 0 ? THAW_TRACE_MAX_DEPTH : 1];
 	int sp = 0;
-	struct ray r = {o, d, 1.0f, 0};
+	struct ray r = {o, d, 1.0f, 0, 0};
+	if (c->log)
+		r.id = log_spawn(c, &r, -1, THAW_TRACE_SEG_PRIMARY);
 	int alive = 1;
 	thaw_f3 color = thaw_f3_make(0.0f, 0.0f, 0.0f);
 	while (alive || sp > 0) {
@@ -338,6 +380,8 @@ static thaw_f3 trace(const struct ctx *c, thaw_f3 o, thaw_f3 d)
 				tri = -1;
 		}
 		float tf = floor_hit(c, r.o, r.d, t);
+		if (c->log)
+			log_end(c, r.id, tf, tri, sph, t);
 		if (tf > 0.0f) {
 			thaw_f3 p = thaw_f3_add(r.o, thaw_f3_scale(r.d, tf));
 			thaw_f3 n = thaw_f3_make(0.0f, r.d.y < 0.0f ? 1.0f : -1.0f, 0.0f);
@@ -410,7 +454,9 @@ static thaw_f3 trace(const struct ctx *c, thaw_f3 o, thaw_f3 d)
 			/* Eq. 4.8: R_s = D - 2 (D.n) n, pushed */
 			thaw_f3 rd = thaw_f3_sub(r.d, thaw_f3_scale(n, 2.0f * thaw_f3_dot(r.d, n)));
 			struct ray s = {thaw_f3_add(p, thaw_f3_scale(nf, P->optics[2])), rd, wr,
-					r.depth + 1};
+					r.depth + 1, 0};
+			if (c->log)
+				s.id = log_spawn(c, &s, r.id, THAW_TRACE_SEG_REFLECTED);
 			stack[sp++] = s;
 		}
 		if (!clear)
@@ -420,7 +466,9 @@ static thaw_f3 trace(const struct ctx *c, thaw_f3 o, thaw_f3 d)
 			thaw_f3 td = thaw_f3_add(thaw_f3_scale(r.d, eta),
 						 thaw_f3_scale(n, eta * cos_i - sqrtf(k)));
 			struct ray s = {thaw_f3_sub(p, thaw_f3_scale(nf, P->optics[2])),
-					thaw_f3_normalize(td), wt, r.depth + 1};
+					thaw_f3_normalize(td), wt, r.depth + 1, 0};
+			if (c->log)
+				s.id = log_spawn(c, &s, r.id, THAW_TRACE_SEG_REFRACTED);
 			r = s;
 			alive = 1;
 		}
@@ -436,17 +484,13 @@ static uint8_t encode(float c)
 	return (uint8_t)(c * 255.0f + 0.5f);
 }
 
-enum thaw_status thaw_trace_ref_render(const struct thaw_scene *scene,
-				       const struct thaw_trace_frame *f, uint8_t *rgb,
-				       struct thaw_error *err)
+/* Both entry points: validate, fill p and the context over f. */
+static enum thaw_status setup(const struct thaw_scene *scene, const struct thaw_trace_frame *f,
+			      struct thaw_trace_params *p, struct ctx *c, struct thaw_error *err)
 {
-	struct thaw_trace_params p;
 	enum thaw_status st;
 
-	if (!scene || !f || !rgb)
-		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
-				      "trace: scene, frame and rgb are required");
-	if ((st = thaw_trace_params_setup(scene, f, &p, err)))
+	if ((st = thaw_trace_params_setup(scene, f, p, err)))
 		return st;
 	if (f->tri_count && (!f->verts_host || !f->nodes_host))
 		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
@@ -455,15 +499,30 @@ enum thaw_status thaw_trace_ref_render(const struct thaw_scene *scene,
 		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
 				      "trace: %u water spheres but no host spheres/nodes",
 				      f->sphere_count);
-
-	struct ctx c = {
-	    .p = &p,
+	*c = (struct ctx){
+	    .p = p,
 	    .v = f->verts_host,
 	    .nodes = f->nodes_host,
 	    .s = f->spheres_host,
 	    .snodes = f->sphere_nodes_host,
 	    .water = f->sphere_count > 0,
 	};
+	return THAW_OK;
+}
+
+enum thaw_status thaw_trace_ref_render(const struct thaw_scene *scene,
+				       const struct thaw_trace_frame *f, uint8_t *rgb,
+				       struct thaw_error *err)
+{
+	struct thaw_trace_params p;
+	struct ctx c;
+	enum thaw_status st;
+
+	if (!scene || !f || !rgb)
+		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
+				      "trace: scene, frame and rgb are required");
+	if ((st = setup(scene, f, &p, &c, err)))
+		return st;
 	const int w = p.counts[0], h = p.counts[1];
 	thaw_f3 eye = v3(p.cam_pos), cu = v3(p.cam_u), cv = v3(p.cam_v), cw = v3(p.cam_w);
 	for (int y = 0; y < h; y++) {
@@ -480,5 +539,32 @@ enum thaw_status thaw_trace_ref_render(const struct thaw_scene *scene,
 			o[2] = encode(col.z);
 		}
 	}
+	return THAW_OK;
+}
+
+enum thaw_status thaw_trace_ref_ray(const struct thaw_scene *scene,
+				    const struct thaw_trace_frame *f, const float o[3],
+				    const float d[3], float rgb[3], struct thaw_trace_ray_log *log,
+				    struct thaw_error *err)
+{
+	struct thaw_trace_params p;
+	struct ctx c;
+	enum thaw_status st;
+
+	if (!scene || !f || !o || !d || !rgb)
+		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
+				      "trace: scene, frame, o, d and rgb are required");
+	thaw_f3 dir = thaw_f3_make(d[0], d[1], d[2]);
+	if (!(thaw_f3_len(dir) > 0.0f))
+		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
+				      "trace: the ray's direction is zero");
+	if ((st = setup(scene, f, &p, &c, err)))
+		return st;
+	if (log) {
+		log->n = log->dropped = 0;
+		c.log = log;
+	}
+	thaw_f3 col = trace(&c, thaw_f3_make(o[0], o[1], o[2]), thaw_f3_normalize(dir));
+	thaw_f3_store(rgb, 0, col);
 	return THAW_OK;
 }
