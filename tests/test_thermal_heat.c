@@ -24,6 +24,9 @@
 /* Half an ulp of T near 100 K against a 0.23 K change (3e-5), and the
  * float sum of up to 92 terms. */
 #define QUAD_REL 1e-4
+/* The docs quote M to three decimals: half a unit of the last one, plus
+ * QUAD_REL. */
+#define M_DOC_TOL 6e-4
 #define PI 3.14159265358979323846
 
 static double heat_cap(const struct thaw_ice *ice)
@@ -39,14 +42,33 @@ static struct thaw_thermal_params closed(enum thaw_conduction model, float radiu
 	                                    .conduction = model, .conduction_radius = radius};
 }
 
+/* M = (1/2) sum_o kappa(|o|) o_x^2 of Eq. 3.2, kappa = 45 / (pi rho^6)
+ * (rho - s) over the offsets with 0 < s < rho, summed here in double. */
+static double thesis_moment(double rho)
+{
+	double m = 0.0, c = 45.0 / (PI * pow(rho, 6.0));
+	for (int dz = -3; dz <= 3; dz++)
+		for (int dy = -3; dy <= 3; dy++)
+			for (int dx = -3; dx <= 3; dx++) {
+				double s = sqrt((double)(dx * dx + dy * dy + dz * dz));
+				if (s > 0.0 && s < rho)
+					m += 0.5 * c * (rho - s) * dx * dx;
+			}
+	return m;
+}
+
 /* (a) Consistency: on T = T0 + a x^2 the SPH operator gives the centre of
  * a 7^3 block exactly Q = k V laplace(T) dt = 2 a k h^3 dt, for every
- * radius; the thesis's kernel gives M times that (M = 0.988 at r_e = 2h).
+ * radius; the thesis's kernel gives M times that, the values of
+ * docs/validation.md's table (M = 0.988 at r_e = 2h), and the lattice sum
+ * thesis_moment() works out independently of the stage.
  * Cold (100 K + up to 90 K) so that nothing melts and T's ulp (8e-6 K) is
  * small against the 0.23 K step. */
 static void test_quadratic(void)
 {
 	const float radii[] = {1.2f, 1.5f, 2.0f, 2.5f, 3.0f};
+	/* docs/validation.md, section 1: M of Eq. 3.2, three decimals */
+	const double m_doc[] = {0.959, 1.060, 0.988, 1.021, 0.956};
 	const double a = 1e7; /* K/m^2 */
 	for (int m = 0; m < 2; m++)
 		for (size_t r = 0; r < sizeof(radii) / sizeof(radii[0]); r++) {
@@ -64,8 +86,12 @@ static void test_quadratic(void)
 			double want = 2.0 * a * 2.22 * (double)H * H * H * 0.01;
 			fprintf(stderr, "%s r_e = %.1f h: Q / (k V lap T dt) = %.5f\n",
 			        m ? "thesis" : "sph", radii[r], q / want);
-			if (!m)
+			if (!m) {
 				CHECK_NEAR(q, want, QUAD_REL * want);
+			} else {
+				CHECK_NEAR(q / want, m_doc[r], M_DOC_TOL);
+				CHECK_NEAR(q / want, thesis_moment(radii[r]), QUAD_REL);
+			}
 			ice_block_free(ice);
 		}
 }

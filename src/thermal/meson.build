@@ -16,6 +16,9 @@ thaw_tests += [
   ['thermal_unit', files('../../tests/test_thermal.c'), 'unit', [thaw_thermal_dep], []],
   ['thermal_heat_unit', files('../../tests/test_thermal_heat.c'), 'unit', [thaw_thermal_dep], []],
   ['thermal_cl', files('../../tests/test_thermal_cl.c'), 'cl', [thaw_thermal_dep], []],
+  # Conduction, phase and source power against values worked out by hand.
+  ['reference_thermal', files('../../tests/test_reference_thermal.c'), 'unit',
+   [thaw_thermal_dep], []],
 ]
 # Physics against closed forms (docs/validation.md).
 foreach v : ['conduction', 'air', 'ablation', 'energy', 'extremes']
