@@ -30,6 +30,8 @@ thaw_tests += [
    'validation', [thaw_water_dep], []],
   ['validation_water_scene', files('../../tests/test_validation_water_scene.c'),
    'validation', [thaw_water_dep, thaw_scene_dep, thaw_import_dep], []],
+  # Pressure, viscosity, Eq. 3.14 and the floor by hand; viscosity's size by a decaying vortex.
+  ['reference_water', files('../../tests/test_reference_water.c'), 'unit', [thaw_water_dep], []],
 ]
 # SPH step and neighbour-search time against particle count, C twin and CL
 # (`thaw bench water` once the CLI has it): meson test --benchmark water_bench
