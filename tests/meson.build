@@ -32,3 +32,12 @@ foreach n : skip_checked
 endforeach
 test('honest_skips', python, args: [files('skip_test.py')] + skip_paths, depends: skip_exes,
   suite: 'unit', env: test_env, timeout: 600, workdir: meson.project_build_root())
+
+# The mutation check's fixed CI subset (tools/mutate/catalogue.json, "ci"):
+# each mutation is applied to a scratch copy of the tree, built, and must
+# fail the fast suite there (docs/testing.md).  The whole catalogue:
+# tools/mutate/mutate.py.
+test('mutation_ci', python,
+  args: [meson.project_source_root() / 'tools/mutate/mutate.py', '--subset', 'ci'],
+  suite: 'mutation', env: test_env, timeout: 3000, workdir: meson.project_build_root(),
+  priority: 100)
