@@ -11,11 +11,21 @@
 
 #include "../src/thermal/thermal_validate.h"
 
-/* The issue's bound on |T_mean - T_lumped| / |T_lumped - T_air|.  What is
- * left is physics the lumped model leaves out (the cube's inside lags its
- * faces by about Bi / 3 of the gap, growing with t / tau): measured
- * 1.7e-3 at Bi = 0.003 over two time constants. */
-#define LUMPED_REL 5e-3
+/*
+ * |T_mean - T_lumped| / |T_lumped - T_air|, worst of 50 samples over two
+ * time constants: measured 1.727e-3 heating and 1.721e-3 cooling, C and
+ * PoCL alike (the issue's bound is 5e-3).  What is left is physics the
+ * lumped model leaves out: the cube's inside lags its faces by about
+ * Bi / 3 of the gap, growing with t / tau.  Held to 3 % of the measured
+ * value: the runs are deterministic and float rounding moves the mean
+ * temperature by ~1e-7 of the gap; the error grows as Bi, so a 5 %
+ * change of k or air_h (or a conduction pass that skips a face) fails.
+ */
+#define LUMPED_MEASURED 1.724e-3
+#define LUMPED_REL	0.03
+/* Bi = air_h (V / A) / k = 10 * 0.667e-3 / 2.22: docs/validation.md. */
+#define BIOT	 0.0030
+#define BIOT_TOL 0.0001
 
 static void lumped(struct thaw_cl *cl, float t0, float t_air, const char *what)
 {
@@ -26,8 +36,8 @@ static void lumped(struct thaw_cl *cl, float t0, float t_air, const char *what)
 	CHECK(tv_lumped_run(cl, &l, &err) == THAW_OK);
 	fprintf(stderr, "%s %s: Bi %.4f, tau %.1f s, worst |T - T_lumped| / gap %.3e\n",
 	        cl ? "CL" : "C ", what, l.biot, l.tau, l.worst);
-	CHECK(l.biot < 0.1);
-	CHECK(l.worst <= LUMPED_REL);
+	CHECK_NEAR(l.biot, BIOT, BIOT_TOL);
+	CHECK_NEAR(l.worst, LUMPED_MEASURED, LUMPED_REL * LUMPED_MEASURED);
 }
 
 int main(void)

@@ -15,11 +15,16 @@
 #include "../src/thermal/ice_block.h"
 #include "../src/thermal/thermal_validate.h"
 
-/* Energy account of an extreme run, relative to the energy moved: looser
- * than the 1e-6 of test_validation_energy.c because a 3000 K step puts
- * 10^4 E_total into one particle and floats near there round at 1e-7 of
- * that. */
-#define EXTREME_REL 1e-5
+/*
+ * Energy account of an extreme run, (in - taken - residual) relative to
+ * the energy moved.  It is float rounding, of either sign: a 3000 K step
+ * puts 10^4 E_total into one particle, and floats near there round at
+ * 1e-7 of that.  Measured at most 1.07e-7 (PoCL, 3000 K sources; the C
+ * path 4.4e-8), so the bound is 5e-7: a few ulps of that particle for
+ * another device's rounding, 20x tighter than the 1e-5 this test had, and
+ * far below any lost heat term.
+ */
+#define EXTREME_REL 5e-7
 
 static struct thaw_cl *cl;
 
@@ -31,8 +36,14 @@ static const struct thaw_scene_source hot[2] = {
 	 .emissivity = 1.0f, .photons = 3600},
 };
 
+/*
+ * Each case's substeps (n = ceil(dt / (0.5 limit)) a step) and melted
+ * particles, as docs/validation.md section 6 tabulates them: the same on
+ * both paths, and exact (the photon seed is fixed, and the hot cases melt
+ * everything).
+ */
 static void check_run(struct thaw_ice *ice, const struct thaw_thermal_params *p, int steps,
-                      const char *what)
+                      const char *what, unsigned long long substeps, uint32_t removed)
 {
 	for (int path = 0; path < (cl ? 2 : 1); path++) {
 		struct thaw_ice *copy = ice_block_new(ice->dims[0], ice->dims[1], ice->dims[2],
@@ -56,6 +67,8 @@ static void check_run(struct thaw_ice *ice, const struct thaw_thermal_params *p,
 		        (unsigned long long)t.substeps, t.dt_limit, ms, t.removed, in,
 		        (in - t.heat_taken - t.heat_residual) / mag);
 		CHECK(tv_finite(copy, &t));
+		CHECK(t.substeps == substeps);
+		CHECK(t.removed == removed);
 		CHECK(fabs(in - t.heat_taken - t.heat_residual) <= EXTREME_REL * mag);
 		for (uint32_t i = 0; copy && i < copy->count; i++)
 			CHECK(copy->temperature[i] > 0.0f);
@@ -68,7 +81,7 @@ static void test_hot_sources(void)
 	struct thaw_ice *ice = ice_block_new(6, 6, 6, NULL, 0.001f, 263.15f);
 	struct thaw_thermal_params p = {.dt = 1.0f, .air_temperature = 293.15f, .air_h = 10.0f,
 	                                .sources = hot, .source_count = 2};
-	check_run(ice, &p, 20, "3000 K sources");
+	check_run(ice, &p, 20, "3000 K sources", 280, 216);
 	ice_block_free(ice);
 }
 
@@ -76,7 +89,7 @@ static void test_hot_air(void)
 {
 	struct thaw_ice *ice = ice_block_new(6, 6, 6, NULL, 0.001f, 263.15f);
 	struct thaw_thermal_params p = {.dt = 1.0f, .air_temperature = 1273.15f, .air_h = 25.0f};
-	check_run(ice, &p, 200, "air at 1000 C");
+	check_run(ice, &p, 200, "air at 1000 C", 3000, 216);
 	ice_block_free(ice);
 }
 
@@ -85,7 +98,7 @@ static void test_cold_ice(void)
 	struct thaw_ice *ice = ice_block_new(6, 6, 6, NULL, 0.001f, 73.15f);
 	struct thaw_thermal_params p = {.dt = 1.0f, .air_temperature = 293.15f, .air_h = 10.0f,
 	                                .sources = hot, .source_count = 2};
-	check_run(ice, &p, 20, "ice at -200 C");
+	check_run(ice, &p, 20, "ice at -200 C", 280, 216);
 	ice_block_free(ice);
 }
 
@@ -97,7 +110,7 @@ static void test_single(void)
 	s.center[1] = s.center[2] = 0.0005f;
 	struct thaw_thermal_params p = {.dt = 1.0f, .air_temperature = 293.15f, .air_h = 10.0f,
 	                                .sources = &s, .source_count = 1};
-	check_run(ice, &p, 400, "single particle");
+	check_run(ice, &p, 400, "single particle", 5600, 1);
 	ice_block_free(ice);
 }
 
@@ -114,7 +127,7 @@ static void test_million(void)
 	s.temperature = 1200.0f;
 	struct thaw_thermal_params p = {.dt = 0.05f, .air_temperature = 293.15f, .air_h = 10.0f,
 	                                .sources = &s, .source_count = 1};
-	check_run(ice, &p, 3, "a million particles");
+	check_run(ice, &p, 3, "a million particles", 3, 0);
 	ice_block_free(ice);
 }
 
@@ -126,13 +139,13 @@ static void test_zero_photons(void)
 	s[1].photons = 0;
 	struct thaw_thermal_params p = {.dt = 1.0f, .air_temperature = 293.15f, .air_h = 10.0f,
 	                                .sources = s, .source_count = 2};
-	check_run(ice, &p, 10, "zero photons");
+	check_run(ice, &p, 10, "zero photons", 140, 0);
 	struct thaw_thermal_totals t = {0};
 	CHECK(thaw_thermal_step_ref(ice, &p, 2, &t, NULL) == THAW_OK);
 	CHECK(!(t.ran_mask & THAW_THERMAL_RAN_PHOTONS) && t.photons_emitted == 0);
 	/* One photon a step still carries all of E. */
 	p.photons = 1;
-	check_run(ice, &p, 10, "one photon");
+	check_run(ice, &p, 10, "one photon", 140, 4);
 	ice_block_free(ice);
 }
 

@@ -21,14 +21,27 @@
 #define N	    6	  /* cube of N^3 particles */
 #define H	    0.01f /* m */
 #define STEPS	    10000
-#define DT	    0.01f /* s: 100 s, most of the cube melts */
+#define DT	    0.01f /* s: 100 s, the whole cube melts */
 #define CHECK_EVERY 100
 
-/* The bound: bookkeeping exact, the rest float rounding. */
-#define TOTAL_REL 1e-6
-/* Around one water call: sums in double of a few hundred quantised
- * volumes and sub-quantum carries, exact to far below this. */
-#define CALL_REL 1e-12
+/*
+ * The drift, worst |total - total0| / total0: the issue's bound is 1e-6.
+ * Measured 4.49e-7 (C) and 4.37e-7 (PoCL, every 100 steps): a walk of
+ * float roundings of Eq. 3.10, one per melting particle and step.  Another
+ * compiler's or device's rounding gives another walk of the same size, so
+ * the band is wide, [2e-7, 8e-7]; it still fails if a rounding per step
+ * is added or lost (the walk doubles or halves) and for any real leak,
+ * which is a whole V_d (1 / 216 of the total).
+ */
+#define TOTAL_REL_LO 2e-7
+#define TOTAL_REL_HI 8e-7
+/* The whole cube melts into this many water particles, on both paths:
+ * the total is conserved to far below one particle's volume. */
+#define PARTICLES 221
+/* Around one water call the change is exactly 0 (measured over all
+ * 10,000 calls): the stage moves whole quanta, and the budget's double
+ * sums of them are exact in any order. */
+#define CALL_CHANGE 0.0
 
 static const struct thaw_thermal_params tp = {
     .dt = DT,
@@ -74,10 +87,10 @@ static void run_ref(void)
 		worst_call = fmax(worst_call, fabs(after.total - before.total) / b0.total);
 		worst = fmax(worst, fabs(after.total - b0.total) / b0.total);
 	}
-	CHECK(worst_call <= CALL_REL);
-	CHECK(worst <= TOTAL_REL);
-	/* it did melt: most of the volume is water now */
-	CHECK(after.ice < 0.5 * b0.total && w->count > 0);
+	CHECK(worst_call == CALL_CHANGE);
+	CHECK(worst >= TOTAL_REL_LO && worst <= TOTAL_REL_HI);
+	/* it did melt: all of it is water now */
+	CHECK(ice->alive_count == 0 && w->count == PARTICLES);
 	fprintf(stderr, "C: worst change across one water call %.3g\n", worst_call);
 	report("C", worst, w->count, ice->alive_count);
 	thaw_water_free(w);
@@ -111,8 +124,8 @@ static void run_cl(struct thaw_cl *cl)
 		CHECK_OK(thaw_water_budget(ice, w, &b, &err));
 		worst = fmax(worst, fabs(b.total - b0.total) / b0.total);
 	}
-	CHECK(worst <= TOTAL_REL);
-	CHECK(b.ice < 0.5 * b0.total && w->count > 0);
+	CHECK(worst >= TOTAL_REL_LO && worst <= TOTAL_REL_HI);
+	CHECK(ice->alive_count == 0 && w->count == PARTICLES);
 	report("CL", worst, w->count, ice->alive_count);
 	thaw_water_cl_destroy(wc);
 	thaw_thermal_cl_destroy(tc);

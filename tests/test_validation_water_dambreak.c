@@ -118,6 +118,42 @@ static const double h_data[] = {0.94, 0.89, 0.83, 0.78, 0.72, 0.67, 0.61, 0.56,
 #define H_LAYER_REL 0.25
 
 /*
+ * What this run measures, as docs/water.md tabulates it ("thaw, 24
+ * across"): the front Z at the table's and Fig. 3's times and the height
+ * H at tau_h.  The run is deterministic (C only); C built with FMA
+ * contraction (-march=native -ffp-contract=fast) moves no front by more
+ * than 0.05 %, the collapsing column's height by 0.2 %, and the thin
+ * layer's by up to one particle (0.361 -> 0.378 at tau = 2.70).  So each
+ * front and each collapse height is held to 1 % of its measured value
+ * (2.5x the damping moves the front by 1 %, and any 5 % change of the flow
+ * fails), each layer height to one particle's height, dx / (n^2 a) =
+ * 1 / 48, plus rounding.
+ */
+static const double z_thaw[] = {1.089, 1.360, 1.670, 1.917, 2.142, 2.379, 2.566, 2.851,
+				3.011, 3.273, 3.472, 3.734, 3.956, 4.152, 4.492};
+static const double z_thaw_fig[] = {1.354, 1.698, 2.587,  3.325,  4.515,  5.618,  6.255, 7.390,
+				    8.407, 9.484, 10.381, 11.449, 12.465, 13.487, 14.501};
+static const double h_thaw[] = {0.932, 0.876, 0.827, 0.777, 0.711, 0.656, 0.599, 0.554,
+				0.517, 0.476, 0.430, 0.361, 0.300, 0.243, 0.178, 0.124};
+#define Z_REL	     0.01
+#define H_THAW_REL   0.01
+#define H_THAW_LAYER (1.0 / (2.0 * ACROSS) + 0.002)
+/*
+ * The summary docs/validation.md quotes, each held to +-0.5 % (absolute)
+ * of its measured value (rounding moves them by 0.05 %): against
+ * interFoam worst 3.0 %, mean -2.0 %; against Martin & Moyce's table
+ * worst +15.9 %, mean +9.7 %, Fig. 3 mean +7.8 %; the collapsing column's
+ * height worst 2.1 %.
+ */
+#define SUMMARY_TOL	0.005
+#define PEER_WORST	0.030
+#define PEER_MEAN	(-0.020)
+#define TABLE_WORST	0.159
+#define TABLE_MEAN	0.097
+#define FIG_MEAN	0.078
+#define H_WORST		0.021
+
+/*
  * The surge front (axis 0) and the residual column's height (axis 1, of
  * the particles closer than x_below to the back wall): the LAYERS-th
  * farthest particle along the axis, plus dx/2 (a particle stands for the
@@ -201,6 +237,8 @@ int main(void)
 			    100.0 * ep);
 			CHECK(fabs(ep) <= PEER_REL);
 			CHECK(fabs(e) <= POINT_REL);
+			double mine = table ? z_thaw[k] : z_thaw_fig[m];
+			CHECK_NEAR(z, mine, Z_REL * mine);
 			peer = fmax(peer, fabs(ep));
 			peer_mean += ep / (POINTS + FIG_POINTS);
 			if (table) {
@@ -219,6 +257,7 @@ int main(void)
 			fprintf(stderr, "tau %.2f  H %.3f  Martin & Moyce %.2f  error %+.1f %%\n",
 				t * scale / sqrt(2.0), hh, h_data[h], 100.0 * e);
 			CHECK(fabs(e) <= (collapse ? H_REL : H_LAYER_REL));
+			CHECK_NEAR(hh, h_thaw[h], collapse ? H_THAW_REL * h_thaw[h] : H_THAW_LAYER);
 			if (collapse)
 				h_worst = fmax(h_worst, fabs(e));
 			else
@@ -234,6 +273,12 @@ int main(void)
 		100.0 * peer, 100.0 * peer_mean, 100.0 * worst, 100.0 * mean, 100.0 * fig,
 		100.0 * h_worst, 100.0 * h_layer, w->count);
 	CHECK(peer_mean >= PEER_MEAN_LO && peer_mean <= PEER_MEAN_HI);
+	CHECK_NEAR(peer, PEER_WORST, SUMMARY_TOL);
+	CHECK_NEAR(peer_mean, PEER_MEAN, SUMMARY_TOL);
+	CHECK_NEAR(worst, TABLE_WORST, SUMMARY_TOL);
+	CHECK_NEAR(mean, TABLE_MEAN, SUMMARY_TOL);
+	CHECK_NEAR(fig, FIG_MEAN, SUMMARY_TOL);
+	CHECK_NEAR(h_worst, H_WORST, SUMMARY_TOL);
 	CHECK(w->count == n);
 	thaw_water_free(w);
 	return thaw_test_done();

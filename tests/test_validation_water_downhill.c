@@ -27,12 +27,27 @@
 /*
  * What stays on the ice: a bottom-row particle sheds a drop only once it
  * holds more than V_d (3.4.2), so up to V_d can stay on each of the 36
- * bottom particles: at least 1 - 36/108 = 2/3 of the water must be drops.
- * Measured: 70.4 %.  Above the bottom row nothing should stay; 1 % of the
- * water allows the film still running down when the run stops.
+ * bottom particles: at least 1 - 36/108 = 2/3 of the water must be drops
+ * (the thesis's floor).  Measured: 76 drops of one V_d each, 70.4 %.  The
+ * count is held to 76 +- 2 (2.6 %): the run is deterministic (C only), so
+ * rounding can move a drop or two across the end of the run, while a 5 %
+ * change of how much water sheds or runs down moves it by 4.
  */
-#define DROPS_MIN (2.0 / 3.0)
-#define ABOVE_MAX 0.01
+#define DROPS_MIN  (2.0 / 3.0)
+#define DROPS	   76
+#define DROPS_TOL  2
+/*
+ * Above the bottom row nothing should stay but the film still running down
+ * when the run stops: measured 0.245 % of the water (0.079 % on the top
+ * row).  Each is held to [0.6, 1.4] x its measured value: the film's tail
+ * is a small difference of large flows, so rounding and a slightly faster
+ * or slower run change it by tens of per cent; a film that stops (water
+ * kept on top) or never forms is far outside.  The issue's bound is 1 %.
+ */
+#define ABOVE	   0.00245
+#define ON_TOP	   0.00079
+#define TAIL_LO	   0.6
+#define TAIL_HI	   1.4
 /* A drop on the floor has its centre at dx/2; 1.5 dx allows one resting
  * on another in the puddle. */
 #define FLOOR_SLACK 1.5f
@@ -84,7 +99,9 @@ int main(void)
 	CHECK(inside == 0);
 	CHECK(in_air == 0);
 	CHECK(drops >= DROPS_MIN);
-	CHECK(above <= ABOVE_MAX * poured);
+	CHECK(abs((int)w->count - DROPS) <= DROPS_TOL);
+	CHECK(above >= TAIL_LO * ABOVE * poured && above <= TAIL_HI * ABOVE * poured);
+	CHECK(on_top >= TAIL_LO * ON_TOP * poured && on_top <= TAIL_HI * ON_TOP * poured);
 	thaw_water_free(w);
 	fixture_ice_free(ice);
 	return thaw_test_done();

@@ -82,6 +82,8 @@ static void test_long_steps(void)
 }
 
 /* One particle dropped from the top comes to rest on the floor. */
+#define REST_Y	   4.823e-3 /* m, measured */
+#define REST_Y_TOL 0.04e-3  /* m */
 static void test_one(void)
 {
 	struct thaw_error err = {0};
@@ -99,9 +101,14 @@ static void test_one(void)
 		CHECK_OK(thaw_water_step_ref(NULL, w, 0.01f, NULL, &err));
 		CHECK(sane(w));
 	}
-	/* resting on the floor: centre near dx/2 (the contact holds it), still */
+	/*
+	 * Resting on the floor, still: the wall's contact force holds its
+	 * centre at 4.823 mm, 0.18 mm below dx/2 (docs/water.md).  That is an
+	 * equilibrium of gravity and the contact, so rounding does not move
+	 * it; held to 0.04 mm, a fifth of the 0.18 mm the contact gives way.
+	 */
 	CHECK(w->count == 1);
-	CHECK(w->pos[1] > 0.25f * dx && w->pos[1] < 0.75f * dx);
+	CHECK_NEAR(w->pos[1], REST_Y, REST_Y_TOL);
 	CHECK(fabsf(w->vel[1]) < 1e-3f);
 	fprintf(stderr, "one particle: rests at y = %.4g m (dx/2 = %.4g)\n", w->pos[1], dx / 2);
 	thaw_water_free(w);
@@ -124,6 +131,8 @@ static void test_million(void)
 		thaw_now_ms() - t0, st.neighbour_ms, st.sph_ms);
 	thaw_water_free(w);
 }
+
+#define FILL_SPREAD 0.045f /* m */
 
 /* 2000 particles on one point in a 10 cm box: the pair-hashed directions
  * part them, the clamped Tait pressure and the speed cap keep it finite. */
@@ -153,7 +162,11 @@ static void test_one_point(void)
 	for (uint32_t q = 0; q < w->count; q++)
 		for (int a = 0; a < 3; a++)
 			spread = fmaxf(spread, fabsf(w->pos[3 * q + a] - 0.05f));
+	/* They fill the box: the farthest reaches 47.8 mm from the centre of
+	 * the 10 cm box (measured), against the 50 mm to its walls; it must
+	 * reach 45 mm.  (sane() holds every particle inside the walls.) */
 	CHECK(spread > w->radius);
+	CHECK(spread >= FILL_SPREAD);
 	CHECK(w->count == n);
 	fprintf(stderr, "one point: %u particles spread to %.3g m in 20 ms\n", w->count, spread);
 	thaw_water_free(w);

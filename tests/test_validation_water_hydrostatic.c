@@ -25,8 +25,17 @@
 #define SETTLE	0.10  /* s */
 #define AVERAGE 0.05  /* s */
 
-/* The bound, relative to the pressure at the floor. */
-#define PRESSURE_REL 0.02
+/*
+ * Error of each probe more than R below the surface, relative to the
+ * pressure at the floor: the issue's bound is 2 %.  The probes alternate
+ * +0.5 ... +0.7 % and -0.8 ... -0.97 % from layer to layer (the lattice
+ * under the kernel), and the worst, measured 0.97 %, is held to
+ * [0.90 %, 1.05 %]: the run is deterministic (C only), and rounding
+ * moves its 26-sample average far less than that, while a 5 % error of
+ * the pressure, the density or the probe's kernel moves it by more.
+ */
+#define PRESSURE_WORST_LO 0.0090
+#define PRESSURE_WORST_HI 0.0105
 
 int main(void)
 {
@@ -97,11 +106,12 @@ int main(void)
 		fprintf(stderr, "y %.4f m  p %7.2f Pa  rho g depth %7.2f Pa  error %+.2f %%%s\n",
 			py, pm, pe, 100.0 * e, used ? "" : "  (near the surface, not checked)");
 		if (used) {
-			CHECK(fabs(e) <= PRESSURE_REL);
+			CHECK(fabs(e) <= PRESSURE_WORST_HI);
 			worst = fmax(worst, fabs(e));
 		}
 	}
 	fprintf(stderr, "worst %.2f %% of rho g H over %d samples\n", 100.0 * worst, samples);
+	CHECK(worst >= PRESSURE_WORST_LO);
 	thaw_water_free(w);
 	return thaw_test_done();
 }

@@ -21,11 +21,11 @@
  * crowd the spots beside the cube (one birth per spot and call,
  * thaw_water_drip_claim), and run for FRAMES frames (about 90 s of test
  * time; the first drips come at frame 2, the splashes came at 7, 10 and,
- * with forced drips only one row up, 12) of the
- * scene's 60 x 1 s thermal steps and heat source, one water call per
- * step with the pipeline's share of the frame's SPH budget (run.c).  Air (AIR_T, AIR_H), walls and knobs are the debug driver's, not
- * the scene's: with them the ice melts through isolated particles early,
- * which is what made the splash.  C path
+ * with forced drips only one row up, 12) of the scene's 60 x 1 s thermal
+ * steps and heat source, one water call per step with the pipeline's
+ * share of the frame's SPH budget (run.c).  Air (AIR_T, AIR_H), walls and
+ * knobs are the debug driver's, not the scene's: with them the ice melts
+ * through isolated particles early, which is what made the splash.  C path
  * only: test_water_cl holds CL == C.
  */
 #include <math.h>
@@ -67,6 +67,35 @@
  */
 #define FLOOR_SLACK	1.5f
 #define FLOOR_SHARE_MIN 0.45
+/*
+ * What the run measures, as docs/validation.md and docs/water.md quote it.
+ * The run is deterministic, but SPH is chaotic: C built with FMA
+ * contraction (-march=native -ffp-contract=fast) made 7290 particles
+ * instead of 7386, fastest 0.717 m/s instead of 0.779, highest 3.00 cm
+ * instead of 3.01, 55.9 % on the floor instead of 55.7 %, 26.2 % virtual
+ * instead of 25.8 % (and 2 particles above the top face, which fails the
+ * check of none above: docs/water.md).  The bands are set by that:
+ * - particles made 7386 +- 3 % (the melt: a 5 % change of the heat fails);
+ * - the floor's share 55.7 % +- 2.5 points (Experiment 3; the 45 % floor
+ *   above is the thesis's claim, this the measured value);
+ * - the virtual water still on the ice, 25.8 % of all the liquid,
+ *   +- 2.5 points;
+ * - the live ice's top face, 31 of its 32 rows (2.91 cm), to half a row;
+ * - the fastest particle 0.779 m/s and the highest 3.01 cm: extremes of
+ *   7000 drops, which rounding moves by 8 % and 0.3 mm; held to
+ *   [0.65, 0.95] m/s (within the splash bound above) and [2.95, 3.10] cm.
+ */
+#define MADE		7386
+#define MADE_REL	0.03
+#define FLOOR_SHARE	0.557
+#define VIRTUAL_SHARE	0.258
+#define SHARE_TOL	0.025
+#define TOP_FACE	0.0291f /* m */
+#define TOP_FACE_TOL	0.0004f /* m: under half a row of 0.94 mm */
+#define FASTEST_LO	0.65f	/* m/s */
+#define FASTEST_HI	0.95f
+#define HIGHEST_LO	0.0295f /* m */
+#define HIGHEST_HI	0.0310f
 
 /* Whether ice cell (x, y, z) holds a live particle. */
 static int live_at(const struct thaw_ice *ice, int x, int y, int z)
@@ -174,16 +203,29 @@ int main(void)
 			on_floor += w->vq[p];
 	}
 	double floor_share = all > 0.0 ? on_floor / all : 0.0;
+	struct thaw_water_budget b = {0};
+	CHECK_OK(thaw_water_budget(ice, w, &b, &err));
+	double liquid = b.virtual_water + b.particles;
+	double virtual_share = liquid > 0.0 ? b.virtual_water / liquid : 0.0;
 	fprintf(stderr,
 		"Experiment 3: %.1f %% of the particles' water on the floor (min %.0f %%), %u "
-		"particles inside the ice, %u above its top face (%.4f m)\n",
-		100.0 * floor_share, 100.0 * FLOOR_SHARE_MIN, inside, on_top, top_face);
+		"particles inside the ice, %u above its top face (%.4f m); %.1f %% of the "
+		"liquid is virtual water on the ice\n",
+		100.0 * floor_share, 100.0 * FLOOR_SHARE_MIN, inside, on_top, top_face,
+		100.0 * virtual_share);
 	CHECK(made > 0); /* the scene must melt enough to drip, or this tests nothing */
 	CHECK(inside == 0);
 	CHECK(on_top == 0);
 	CHECK(floor_share >= FLOOR_SHARE_MIN);
 	CHECK(fast == 0);
 	CHECK(high == 0);
+	/* the measured values, in the bands above */
+	CHECK(fabs((double)made - MADE) <= MADE_REL * MADE);
+	CHECK_NEAR(floor_share, FLOOR_SHARE, SHARE_TOL);
+	CHECK_NEAR(virtual_share, VIRTUAL_SHARE, SHARE_TOL);
+	CHECK_NEAR(top_face, TOP_FACE, TOP_FACE_TOL);
+	CHECK(worst_v >= FASTEST_LO && worst_v <= FASTEST_HI);
+	CHECK(worst_y >= HIGHEST_LO && worst_y <= HIGHEST_HI);
 
 out:
 	thaw_water_free(w);

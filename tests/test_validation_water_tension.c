@@ -23,7 +23,10 @@
  * Laplace term is not resolved: drops of 4-12 dx all hold 37 +- 2 Pa, so
  * the bound runs from the lattice's Pi alone to the liquid's Pi with
  * 2 sigma_m / r, with 5 % room either way: [34.1, 44.0] Pa.  Half or twice
- * the force, or none, fails.
+ * the force, or none, fails.  This run's own pressure, measured 36.62 Pa,
+ * is also held to 3 % of itself: Pi grows as the force, so 5 % more or
+ * less force fails, while the run is deterministic (C only) and rounding
+ * moves the time average far less (MEASURED below).
  *
  * Water's own 2 sigma / r (25 Pa here) is not what this checks: the pair
  * force's tension is 0.12 of it (docs/water.md, Eq. 3.14: what it does).
@@ -45,6 +48,8 @@
 #define COHESION_LIQUID	 0.5129 /* Pi dx / sigma: the integral (above) */
 #define TENSION_KB	 0.1230 /* sigma_m / sigma (above) */
 #define ROOM		 0.05
+#define MEASURED	 36.62 /* Pa: the pressure inside, this run */
+#define MEASURED_REL	 0.03
 #define PI		 3.14159265358979323846
 
 /* The virial sum over one particle's neighbours on the cubic lattice, in
@@ -163,6 +168,7 @@ int main(void)
 		COHESION_LIQUID * SIGMA / DX, laplace, 2.0 * SIGMA / r_drop);
 	CHECK(samples > 0);
 	CHECK(p_in >= lo && p_in <= hi);
+	CHECK_NEAR(p_in, MEASURED, MEASURED_REL * MEASURED);
 	thaw_water_free(w);
 	return thaw_test_done();
 }

@@ -359,7 +359,12 @@ static void test_kernel(void)
  */
 #define SLIDE_V0    0.5f  /* m/s */
 #define SLIDE_TIME  0.2f  /* s */
-#define SLIDE_SLOW  0.25f /* m/s: no-slip must be below (measured 0.1845) */
+/* m/s: no-slip, measured 0.1845 (docs/validation.md, docs/water.md).  The
+ * speed falls as about exp(-t / t_f), t_f = 0.2 s; held to 3 %: a 5 %
+ * change of the floor's friction moves it by 5 %, and a lone drop on a
+ * wall is deterministic, and rounding moves it by far less. */
+#define SLIDE_SLOW     0.1845f
+#define SLIDE_SLOW_TOL 0.0055f
 #define SLIDE_KEEP  1e-3f /* m/s: free slip loses nothing but float rounding */
 static float slide(int flags)
 {
@@ -389,7 +394,7 @@ static void test_floor_friction(void)
 	float stick = slide(0), slip = slide(THAW_WATER_SLIP_FLOOR);
 	fprintf(stderr, "floor: %.4f m/s no-slip, %.4f m/s free slip after %.1f s\n", stick, slip,
 		(double)SLIDE_TIME);
-	CHECK(stick >= 0.0f && stick < SLIDE_SLOW);
+	CHECK_NEAR(stick, SLIDE_SLOW, SLIDE_SLOW_TOL);
 	CHECK(fabsf(slip - SLIDE_V0) < SLIDE_KEEP);
 }
 
