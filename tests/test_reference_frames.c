@@ -23,6 +23,7 @@
  */
 #include <string.h>
 
+#include "soup_util.h"
 #include "testutil.h"
 #include "thaw/bvh.h"
 #include "thaw/image.h"
@@ -322,18 +323,6 @@ static void box_cover(const struct thaw_scene *s, const struct cam *c, double in
 	rasterise(c, soup, 12, cov);
 }
 
-static double soup_volume(const float *v, uint32_t tris)
-{
-	double vol = 0.0;
-	for (uint32_t t = 0; t < tris; t++) {
-		const float *a = v + 18 * (size_t)t, *b = a + 6, *c = a + 12;
-		vol += (double)a[0] * ((double)b[1] * c[2] - (double)b[2] * c[1]) +
-		       (double)a[1] * ((double)b[2] * c[0] - (double)b[0] * c[2]) +
-		       (double)a[2] * ((double)b[0] * c[1] - (double)b[1] * c[0]);
-	}
-	return vol / 6.0;
-}
-
 static int set(struct thaw_scene *s, const char *kv)
 {
 	struct thaw_error err = {0};
@@ -452,7 +441,7 @@ int main(void)
 		struct frame_stats fs;
 		static uint8_t known[W * HT];
 		check_frame(s, &c, img, v, tris, &fs, known);
-		double vol = soup_volume(v, tris);
+		double vol = thaw_test_soup_volume(v, tris);
 		fprintf(stderr,
 			"frame %d: %u triangles, mesh volume %.4f cm^3, projected mesh %ld px "
 			"(+%ld on edges); where the background is known: projected %ld, image ice "

@@ -22,6 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "soup_util.h"
 #include "testutil.h"
 #include "thaw/surface.h"
 
@@ -184,18 +185,6 @@ static double line_crossing(const double *e, int n, const double p0[3], int a, i
 	return NAN;
 }
 
-static double soup_volume(const float *v, uint32_t tris)
-{
-	double vol = 0.0;
-	for (uint32_t t = 0; t < tris; t++) {
-		const float *a = v + 18 * (size_t)t, *b = a + 6, *c = a + 12;
-		vol += (double)a[0] * ((double)b[1] * c[2] - (double)b[2] * c[1]) +
-		       (double)a[1] * ((double)b[2] * c[0] - (double)b[0] * c[2]) +
-		       (double)a[2] * ((double)b[0] * c[1] - (double)b[1] * c[0]);
-	}
-	return vol / 6.0;
-}
-
 /*
  * One particle, alone.  Hand-worked cases (R = 1.5, iso = 0.25):
  *
@@ -269,7 +258,7 @@ static void test_lone_particle(void)
 		CHECK(rmax <= lc->r_star + POS_TOL);
 		CHECK(rmin >= lc->r_star - sag - POS_TOL);
 		/* The enclosed volume's radius, between the two sags. */
-		double vol = soup_volume(v, tris) / (H * H * H);
+		double vol = thaw_test_soup_volume(v, tris) / (H * H * H);
 		double r_vol = cbrt(3.0 * vol / (4.0 * PI));
 		double r_lo = lc->r_star - sag - face_sag(lc->r_star - sag, g);
 		CHECK(r_vol <= lc->r_star + POS_TOL);
@@ -303,7 +292,7 @@ static void test_lone_volume_ratio(void)
 		fixture_set(&f, 0, ratio[i], 0.0);
 		uint32_t tris = 0;
 		float *v = extract(&f, 0, &tris);
-		vol[i] = v ? soup_volume(v, tris) : 0.0;
+		vol[i] = v ? thaw_test_soup_volume(v, tris) : 0.0;
 		free(v);
 	}
 	/* Each radius is within [r* - sag_i, r*], so the ratio of radii lies
