@@ -39,7 +39,8 @@ static void radix_local_count(__global const uint *keys, uint n, uint shift, uin
 
 /* Thesis 4.1.2, radix pass step 1: the block's digit histogram, stored
  * digit-major (hist[d * blocks + block]) so that one exclusive scan of the
- * whole array gives every (digit, block) its first output position. */
+ * whole array (step 2, cl/scan.cl) gives every (digit, block) its first
+ * output position. */
 __kernel __attribute__((reqd_work_group_size(THAW_BVH_SORT_WG, 1, 1)))
 void bvh_radix_count(__global const uint *keys, uint n, uint shift, __global uint *hist)
 {
@@ -52,37 +53,6 @@ void bvh_radix_count(__global const uint *keys, uint n, uint shift, __global uin
 		for (uint k = 0; k < THAW_BVH_SORT_WG; k++)
 			s += cnt[lid * THAW_BVH_SORT_WG + k];
 		hist[lid * get_num_groups(0) + blk] = s;
-	}
-}
-
-/* Thesis 4.1.2, radix pass step 2: exclusive scan of the m histogram
- * entries by one work-group, each work-item a contiguous chunk. */
-__kernel __attribute__((reqd_work_group_size(THAW_BVH_SORT_WG, 1, 1)))
-void bvh_radix_scan(__global uint *hist, uint m)
-{
-	__local uint sums[THAW_BVH_SORT_WG];
-	uint lid = get_local_id(0);
-	uint chunk = (m + THAW_BVH_SORT_WG - 1) / THAW_BVH_SORT_WG;
-	uint b = min(m, lid * chunk), e = min(m, b + chunk);
-	uint s = 0;
-	for (uint i = b; i < e; i++)
-		s += hist[i];
-	sums[lid] = s;
-	barrier(CLK_LOCAL_MEM_FENCE);
-	if (lid == 0) {
-		uint run = 0;
-		for (uint k = 0; k < THAW_BVH_SORT_WG; k++) {
-			uint v = sums[k];
-			sums[k] = run;
-			run += v;
-		}
-	}
-	barrier(CLK_LOCAL_MEM_FENCE);
-	uint run = sums[lid];
-	for (uint i = b; i < e; i++) {
-		uint v = hist[i];
-		hist[i] = run;
-		run += v;
 	}
 }
 

@@ -6,10 +6,10 @@
  *
  * One call: water_release, water_absorb, water_apply, water_transfer,
  * water_drip (virtual water, once), then per SPH substep: water_keys, the
- * scan, water_scatter, water_sort_cells, water_reorder, water_density,
- * water_force; when the substeps were capped, rounds of the sort and
- * water_coast spend the time left on isolated drops; water_spheres ends the
- * call.
+ * scan (cl/scan.cl), water_scatter, water_sort_cells, water_reorder,
+ * water_density, water_force; when the substeps were capped, rounds of the
+ * sort and water_coast spend the time left on isolated drops;
+ * water_spheres ends the call.
  */
 /* The C twin is built without contraction; fusing here would break the
  * bit-for-bit agreement the CL test checks. */
@@ -18,10 +18,6 @@
 #include "shared/water_coast.h"
 #include "shared/water_sph.h"
 #include "shared/water_virtual.h"
-
-#ifndef THAW_LOCAL_SIZE
-#define THAW_LOCAL_SIZE 64
-#endif
 
 /* Thesis 3.4 (Eq. 3.10's water in) and 3.4.3 case 1: take in the thermal
  * change, hand a removed particle's water on or turn it into a particle. */
@@ -134,39 +130,6 @@ __kernel void water_keys(struct thaw_water_k k, uint n, __global const float *po
 	uint c = thaw_water_key(&k, p, pos, pvq);
 	key[p] = c;
 	atomic_inc(&counts[c]);
-}
-
-/* Neighbour grid (Eq. 3.15): exclusive prefix sum of one work-group's
- * slice of the cell counts, in place; the slice's total goes to
- * sums[group] for the next level. */
-__kernel __attribute__((reqd_work_group_size(THAW_LOCAL_SIZE, 1, 1))) void
-water_scan_local(uint n, __global uint *data, __global uint *sums)
-{
-	__local uint t[THAW_LOCAL_SIZE];
-	uint i = get_global_id(0), l = get_local_id(0);
-	uint v = i < n ? data[i] : 0u;
-	t[l] = v;
-	barrier(CLK_LOCAL_MEM_FENCE);
-	for (uint s = 1; s < THAW_LOCAL_SIZE; s <<= 1) {
-		uint add = l >= s ? t[l - s] : 0u;
-		barrier(CLK_LOCAL_MEM_FENCE);
-		t[l] += add;
-		barrier(CLK_LOCAL_MEM_FENCE);
-	}
-	if (i < n)
-		data[i] = t[l] - v;
-	if (l == THAW_LOCAL_SIZE - 1)
-		sums[get_group_id(0)] = t[l];
-}
-
-/* Neighbour grid (Eq. 3.15): add each slice's offset (the scanned sums
- * of the level above). */
-__kernel void water_scan_add(uint n, __global uint *data, __global const uint *sums)
-{
-	uint i = get_global_id(0);
-	if (i >= n)
-		return;
-	data[i] += sums[i / THAW_LOCAL_SIZE];
 }
 
 /* Neighbour grid (Eq. 3.15), counting sort: each particle takes a slot

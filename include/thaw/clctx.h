@@ -5,14 +5,22 @@
  *   if (thaw_cl_create(&(struct thaw_cl_desc){0}, &cl, &err)) ...   // exit 3
  *   cl_program prog;
  *   thaw_cl_build(cl, thaw_thermal_cl_source, "thermal.cl", "-DFOO=1", &prog, &err);
- *   cl_kernel k = clCreateKernel(prog, "thermal_air", &rc);
+ *   cl_kernel k[K_COUNT];
+ *   thaw_cl_kernels(prog, kernel_names, K_COUNT, k, &err);  // names by an enum
+ *   THAW_CL_LAUNCH(cl, k[K_AIR], n, &err, THAW_CL_ARG(n), THAW_CL_ARG(buf));
+ *   struct thaw_cl_scan *scan;
+ *   thaw_cl_scan_create(cl, max_n, &scan, &err);
+ *   thaw_cl_scan_enqueue(scan, counts, n, &err);   // exclusive, in place
  *   ...
+ *   thaw_cl_scan_destroy(scan);
  *   thaw_cl_destroy(cl);
  *
  * The context is opaque; its queue and context are handed out for the
- * stages' own enqueues.  Errors name the failing call and its CL error code.
- * A kernel build failure puts the compiler log into the error message and
- * prints it whole to stderr.
+ * stages' own copies and reads.  Every kernel launch goes through
+ * THAW_CL_LAUNCH, which sets all the kernel's arguments and enqueues it
+ * without waiting.  Errors name the failing call (or kernel and argument)
+ * and its CL error code.  A kernel build failure puts the compiler log into
+ * the error message and prints it whole to stderr.
  */
 #ifndef THAW_CLCTX_H
 #define THAW_CLCTX_H
@@ -46,8 +54,6 @@ cl_device_id thaw_cl_device(const struct thaw_cl *cl);
 cl_platform_id thaw_cl_platform(const struct thaw_cl *cl);
 /** "platform name / device name" for -v output. */
 const char *thaw_cl_describe(const struct thaw_cl *cl);
-/** True when the device reports the extension (e.g. "cl_khr_gl_sharing"). */
-int thaw_cl_has_extension(const struct thaw_cl *cl, const char *ext);
 
 /**
  * Build a program from an embedded source (made by tools/embed.py).  If
@@ -74,5 +80,51 @@ enum thaw_status thaw_cl_check(cl_int rc, const char *what, struct thaw_error *e
  *  (64). */
 size_t thaw_cl_global_size(size_t n);
 #define THAW_CL_LOCAL_SIZE 64
+
+/* One kernel argument: size bytes at value. */
+struct thaw_cl_arg {
+	size_t size;
+	const void *value;
+};
+/* An argument from an lvalue whose type is the kernel parameter's. */
+/* clang-format off */
+#define THAW_CL_ARG(x) {sizeof(x), &(x)}
+/* clang-format on */
+
+/**
+ * Set arguments 0 .. nargs-1 of kernel and enqueue it on cl's queue over
+ * n work-items, rounded up to THAW_CL_LOCAL_SIZE, in work-groups of that
+ * size; n = 0 sets the arguments and enqueues nothing.  Does not wait.
+ * THAW_ERR_DEVICE names the kernel (and the argument) that failed.
+ */
+enum thaw_status thaw_cl_launch(struct thaw_cl *cl, cl_kernel kernel, size_t n,
+				const struct thaw_cl_arg *args, int nargs, struct thaw_error *err);
+/* thaw_cl_launch with the argument list written out, in parameter order:
+ *   THAW_CL_LAUNCH(cl, k, n, err, THAW_CL_ARG(n), THAW_CL_ARG(buf), ...) */
+#define THAW_CL_LAUNCH(cl, kernel, n, err, ...)                                                    \
+	thaw_cl_launch(                                                                            \
+	    (cl), (kernel), (n), (const struct thaw_cl_arg[]){__VA_ARGS__},                        \
+	    (int)(sizeof((const struct thaw_cl_arg[]){__VA_ARGS__}) / sizeof(struct thaw_cl_arg)), \
+	    (err))
+
+/*
+ * Exclusive prefix sum of cl_uints in a device buffer, in place, modulo
+ * 2^32: a[i] = a[0] + ... + a[i-1].  A caller that wants the grand total
+ * scans one element more, set to zero (the total lands there).  Arrays of
+ * up to 16384 elements take one launch; larger ones 2 L - 1 launches for
+ * L levels of 256.  Its C twin is thaw_scan_exclusive() in cl/shared/scan.h.
+ */
+struct thaw_cl_scan;
+
+/** Kernels and level buffers for scans of up to max_n (< 2^32 - 2^14)
+ *  elements on cl's queue.  Caller owns *out (thaw_cl_scan_destroy); cl
+ *  must outlive it. */
+enum thaw_status thaw_cl_scan_create(struct thaw_cl *cl, size_t max_n, struct thaw_cl_scan **out,
+				     struct thaw_error *err);
+/** Enqueue the scan of data[0 .. n), n <= max_n; does not wait.
+ *  THAW_ERR_RANGE when n is above max_n. */
+enum thaw_status thaw_cl_scan_enqueue(struct thaw_cl_scan *scan, cl_mem data, size_t n,
+				      struct thaw_error *err);
+void thaw_cl_scan_destroy(struct thaw_cl_scan *scan);
 
 #endif

@@ -2,11 +2,13 @@
  * src/bvh/bvh_cl.c — enqueue the LBVH build of cl/bvh.cl.
  *
  * One build is 1 + 3 * THAW_BVH_SORT_PASSES + 2 = 27 enqueues on the
- * in-order queue and no wait: the queue's order is the only synchronisation
- * the stages need, and nothing is read back.  The triangle and the sphere
- * build each have their own scratch, so a frame's two builds neither wait
- * for nor regrow each other's buffers; they still run one after the other,
- * in the order enqueued, because the queue is in order.
+ * in-order queue and no wait (up to 4M primitives, while a pass's digit
+ * histogram is small enough for one scan launch, thaw_cl_scan_enqueue):
+ * the queue's order is the only synchronisation the stages need, and
+ * nothing is read back.  The triangle and the sphere build each have their
+ * own scratch, so a frame's two builds neither wait for nor regrow each
+ * other's buffers; they still run one after the other, in the order
+ * enqueued, because the queue is in order.
  */
 #include "bvh_private.h"
 
@@ -14,12 +16,13 @@
 
 extern const char thaw_bvh_cl_source[];
 
-enum bvh_kernel { K_MORTON, K_COUNT, K_SCAN, K_SCATTER, K_HIERARCHY, K_BOUNDS, K_KERNELS };
+_Static_assert(THAW_BVH_SORT_WG == THAW_CL_LOCAL_SIZE, "the sort's work-groups are the launch's");
+
+enum bvh_kernel { K_MORTON, K_COUNT, K_SCATTER, K_HIERARCHY, K_BOUNDS, K_KERNELS };
 
 static const char *const kernel_names[K_KERNELS] = {
 	[K_MORTON] = "bvh_morton",
 	[K_COUNT] = "bvh_radix_count",
-	[K_SCAN] = "bvh_radix_scan",
 	[K_SCATTER] = "bvh_radix_scatter",
 	[K_HIERARCHY] = "bvh_hierarchy",
 	[K_BOUNDS] = "bvh_bounds",
@@ -39,6 +42,7 @@ struct thaw_bvh_cl {
 	struct thaw_cl *cl;
 	cl_program prog;
 	cl_kernel k[K_KERNELS];
+	struct thaw_cl_scan *scan; /* of a sort pass's digit histogram */
 	struct scratch s[2]; /* indexed by THAW_BVH_PRIM_*; thaw_bvh_cl_sort uses [TRI] */
 };
 
@@ -108,9 +112,16 @@ enum thaw_status thaw_bvh_cl_create(struct thaw_cl *cl, struct thaw_bvh_cl **out
 	st = thaw_cl_kernels(bc->prog, kernel_names, K_KERNELS, bc->k, err);
 	if (st)
 		goto err_kernels;
+	st = thaw_cl_scan_create(cl, (size_t)THAW_BVH_RADIX * sort_blocks(THAW_BVH_MAX_PRIMS),
+				 &bc->scan, err);
+	if (st)
+		goto err_scan;
 	*out = bc;
 	return THAW_OK;
 
+err_scan:
+	for (int i = 0; i < K_KERNELS; i++)
+		clReleaseKernel(bc->k[i]);
 err_kernels:
 	clReleaseProgram(bc->prog);
 err_build:
@@ -124,35 +135,11 @@ void thaw_bvh_cl_destroy(struct thaw_bvh_cl *bc)
 		return;
 	release_scratch(&bc->s[THAW_BVH_PRIM_TRI]);
 	release_scratch(&bc->s[THAW_BVH_PRIM_SPHERE]);
+	thaw_cl_scan_destroy(bc->scan);
 	for (int i = 0; i < K_KERNELS; i++)
 		clReleaseKernel(bc->k[i]);
 	clReleaseProgram(bc->prog);
 	free(bc);
-}
-
-struct karg {
-	size_t size;
-	const void *ptr;
-};
-/* A kernel argument from an lvalue; KARGS makes the array and its length. */
-#define KARG(x) {sizeof(x), &(x)}
-#define KARGS(...)                                                                             \
-	(const struct karg[]){__VA_ARGS__},                                                    \
-		(int)(sizeof((const struct karg[]){__VA_ARGS__}) / sizeof(struct karg))
-
-static enum thaw_status launch(struct thaw_bvh_cl *bc, enum bvh_kernel id, size_t global,
-                               size_t local, const struct karg *args, int nargs,
-                               struct thaw_error *err)
-{
-	cl_kernel k = bc->k[id];
-	for (int a = 0; a < nargs; a++) {
-		cl_int rc = clSetKernelArg(k, (cl_uint)a, args[a].size, args[a].ptr);
-		if (rc != CL_SUCCESS)
-			return thaw_cl_check(rc, kernel_names[id], err);
-	}
-	cl_int rc = clEnqueueNDRangeKernel(thaw_cl_queue(bc->cl), k, 1, NULL, &global,
-	                                   local ? &local : NULL, 0, NULL, NULL);
-	return thaw_cl_check(rc, kernel_names[id], err);
 }
 
 /* Sort (keys, vals) with (tkeys, tvals) as the other half; an even number
@@ -160,21 +147,22 @@ static enum thaw_status launch(struct thaw_bvh_cl *bc, enum bvh_kernel id, size_
 static enum thaw_status sort_pairs(struct thaw_bvh_cl *bc, struct scratch *sc, cl_mem keys,
                                    cl_mem vals, uint32_t n, struct thaw_error *err)
 {
-	cl_uint nn = n, blocks = sort_blocks(n), m = THAW_BVH_RADIX * blocks;
-	size_t global = (size_t)blocks * THAW_BVH_SORT_WG, wg = THAW_BVH_SORT_WG;
+	cl_uint nn = n, blocks = sort_blocks(n);
+	size_t items = (size_t)blocks * THAW_BVH_SORT_WG;
 	cl_mem k2[2] = {keys, sc->tkeys}, v2[2] = {vals, sc->tvals};
 	enum thaw_status st = THAW_OK;
 	for (cl_uint pass = 0; pass < THAW_BVH_SORT_PASSES && !st; pass++) {
 		cl_uint shift = pass * THAW_BVH_RADIX_BITS, i = pass & 1, o = !i;
-		st = launch(bc, K_COUNT, global, wg,
-		            KARGS(KARG(k2[i]), KARG(nn), KARG(shift), KARG(sc->hist)), err);
+		st = THAW_CL_LAUNCH(bc->cl, bc->k[K_COUNT], items, err, THAW_CL_ARG(k2[i]),
+				    THAW_CL_ARG(nn), THAW_CL_ARG(shift), THAW_CL_ARG(sc->hist));
 		if (!st)
-			st = launch(bc, K_SCAN, wg, wg, KARGS(KARG(sc->hist), KARG(m)), err);
+			st = thaw_cl_scan_enqueue(bc->scan, sc->hist,
+						  (size_t)THAW_BVH_RADIX * blocks, err);
 		if (!st)
-			st = launch(bc, K_SCATTER, global, wg,
-			            KARGS(KARG(k2[i]), KARG(v2[i]), KARG(nn), KARG(shift),
-			                  KARG(sc->hist), KARG(k2[o]), KARG(v2[o])),
-			            err);
+			st = THAW_CL_LAUNCH(bc->cl, bc->k[K_SCATTER], items, err,
+					    THAW_CL_ARG(k2[i]), THAW_CL_ARG(v2[i]), THAW_CL_ARG(nn),
+					    THAW_CL_ARG(shift), THAW_CL_ARG(sc->hist),
+					    THAW_CL_ARG(k2[o]), THAW_CL_ARG(v2[o]));
 	}
 	return st;
 }
@@ -206,30 +194,22 @@ static enum thaw_status build(struct thaw_bvh_cl *bc, cl_mem prims, cl_uint kind
 	if (st)
 		return st;
 	cl_uint n = count;
-	/* A fixed work-group size: left to the runtime, PoCL picks one from the
-	 * global size, which changes with the triangle count every frame, and
-	 * compiles the kernel anew for each (about 160 ms a frame on a fresh
-	 * machine, hidden by PoCL's disk cache on a warm one). */
-	size_t global = thaw_cl_global_size(n), wg = THAW_CL_LOCAL_SIZE;
-
 	if (n > 1) {
-		st = launch(bc, K_MORTON, global, wg,
-		            KARGS(KARG(prims), KARG(n), KARG(kind), KARG(q), KARG(sc->keys),
-		                  KARG(sc->vals)),
-		            err);
+		st = THAW_CL_LAUNCH(bc->cl, bc->k[K_MORTON], n, err, THAW_CL_ARG(prims),
+				    THAW_CL_ARG(n), THAW_CL_ARG(kind), THAW_CL_ARG(q),
+				    THAW_CL_ARG(sc->keys), THAW_CL_ARG(sc->vals));
 		if (!st)
 			st = sort_pairs(bc, sc, sc->keys, sc->vals, n, err);
 		if (!st)
-			st = launch(bc, K_HIERARCHY, global, wg,
-			            KARGS(KARG(sc->keys), KARG(sc->vals), KARG(n), KARG(nodes),
-			                  KARG(sc->parent), KARG(sc->visits)),
-			            err);
+			st = THAW_CL_LAUNCH(bc->cl, bc->k[K_HIERARCHY], n, err,
+					    THAW_CL_ARG(sc->keys), THAW_CL_ARG(sc->vals),
+					    THAW_CL_ARG(n), THAW_CL_ARG(nodes),
+					    THAW_CL_ARG(sc->parent), THAW_CL_ARG(sc->visits));
 	}
 	if (!st)
-		st = launch(bc, K_BOUNDS, global, wg,
-		            KARGS(KARG(prims), KARG(n), KARG(kind), KARG(nodes), KARG(sc->parent),
-		                  KARG(sc->visits)),
-		            err);
+		st = THAW_CL_LAUNCH(bc->cl, bc->k[K_BOUNDS], n, err, THAW_CL_ARG(prims),
+				    THAW_CL_ARG(n), THAW_CL_ARG(kind), THAW_CL_ARG(nodes),
+				    THAW_CL_ARG(sc->parent), THAW_CL_ARG(sc->visits));
 	return st;
 }
 

@@ -1,16 +1,6 @@
-#include "thaw/clctx.h"
+#include "clctx_priv.h"
 
 #include <stdlib.h>
-#include <string.h>
-
-struct thaw_cl {
-	cl_platform_id platform;
-	cl_device_id device;
-	cl_context context;
-	cl_command_queue queue;
-	char describe[512];
-	char *extensions;
-};
 
 const char *thaw_cl_strerror(cl_int rc)
 {
@@ -140,11 +130,6 @@ enum thaw_status thaw_cl_create(const struct thaw_cl_desc *desc, struct thaw_cl 
 	clGetPlatformInfo(cl->platform, CL_PLATFORM_NAME, sizeof(pname), pname, NULL);
 	clGetDeviceInfo(cl->device, CL_DEVICE_NAME, sizeof(dname), dname, NULL);
 	snprintf(cl->describe, sizeof(cl->describe), "%s / %s", pname, dname);
-	size_t elen = 0;
-	clGetDeviceInfo(cl->device, CL_DEVICE_EXTENSIONS, 0, NULL, &elen);
-	cl->extensions = calloc(elen + 1, 1);
-	if (cl->extensions)
-		clGetDeviceInfo(cl->device, CL_DEVICE_EXTENSIONS, elen, cl->extensions, NULL);
 	*out = cl;
 	return THAW_OK;
 
@@ -163,9 +148,10 @@ void thaw_cl_destroy(struct thaw_cl *cl)
 {
 	if (!cl)
 		return;
+	if (cl->scan_prog)
+		clReleaseProgram(cl->scan_prog);
 	clReleaseCommandQueue(cl->queue);
 	clReleaseContext(cl->context);
-	free(cl->extensions);
 	free(cl);
 }
 
@@ -174,17 +160,6 @@ cl_command_queue thaw_cl_queue(const struct thaw_cl *cl) { return cl->queue; }
 cl_device_id thaw_cl_device(const struct thaw_cl *cl) { return cl->device; }
 cl_platform_id thaw_cl_platform(const struct thaw_cl *cl) { return cl->platform; }
 const char *thaw_cl_describe(const struct thaw_cl *cl) { return cl->describe; }
-
-int thaw_cl_has_extension(const struct thaw_cl *cl, const char *ext)
-{
-	if (!cl->extensions)
-		return 0;
-	size_t n = strlen(ext);
-	for (const char *p = cl->extensions; (p = strstr(p, ext)); p += n)
-		if ((p == cl->extensions || p[-1] == ' ') && (p[n] == ' ' || p[n] == '\0'))
-			return 1;
-	return 0;
-}
 
 enum thaw_status thaw_cl_build(struct thaw_cl *cl, const char *source, const char *filename,
                                const char *options, cl_program *out, struct thaw_error *err)
@@ -240,4 +215,39 @@ enum thaw_status thaw_cl_kernels(cl_program prog, const char *const *names, int 
 		}
 	}
 	return THAW_OK;
+}
+
+/* THAW_ERR_DEVICE naming the kernel (as CL names it, "?" if it cannot) and,
+ * for arg >= 0, the argument that CL refused. */
+static enum thaw_status launch_error(cl_kernel kernel, cl_int rc, int arg, struct thaw_error *err)
+{
+	char name[128] = "?";
+	clGetKernelInfo(kernel, CL_KERNEL_FUNCTION_NAME, sizeof(name), name, NULL);
+	name[sizeof(name) - 1] = '\0';
+	if (arg >= 0)
+		return thaw_error_set(err, THAW_ERR_DEVICE, NULL, 0, 0, NULL,
+				      "OpenCL: %s argument %d: %s (%d)", name, arg,
+				      thaw_cl_strerror(rc), (int)rc);
+	return thaw_error_set(err, THAW_ERR_DEVICE, NULL, 0, 0, NULL, "OpenCL: %s: %s (%d)", name,
+			      thaw_cl_strerror(rc), (int)rc);
+}
+
+enum thaw_status thaw_cl_launch(struct thaw_cl *cl, cl_kernel kernel, size_t n,
+				const struct thaw_cl_arg *args, int nargs, struct thaw_error *err)
+{
+	for (int a = 0; a < nargs; a++) {
+		cl_int rc = clSetKernelArg(kernel, (cl_uint)a, args[a].size, args[a].value);
+		if (rc != CL_SUCCESS)
+			return launch_error(kernel, rc, a, err);
+	}
+	if (n == 0)
+		return THAW_OK;
+	/* A fixed work-group size: left to the runtime, PoCL picks one from the
+	 * global size, which changes with the triangle count every frame, and
+	 * compiles the kernel anew for each (about 160 ms a frame on a fresh
+	 * machine, hidden by PoCL's disk cache on a warm one). */
+	size_t global = thaw_cl_global_size(n), local = THAW_CL_LOCAL_SIZE;
+	cl_int rc =
+	    clEnqueueNDRangeKernel(cl->queue, kernel, 1, NULL, &global, &local, 0, NULL, NULL);
+	return rc == CL_SUCCESS ? THAW_OK : launch_error(kernel, rc, -1, err);
 }

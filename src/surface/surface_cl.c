@@ -1,6 +1,6 @@
 /*
- * OpenCL path of the surface stage: field, counts and a multi-level scan
- * in pass 1, triangles in pass 2.
+ * OpenCL path of the surface stage: field, counts and their scan
+ * (thaw_cl_scan_enqueue) in pass 1, triangles in pass 2.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -11,31 +11,15 @@ extern const char thaw_surface_cl_source[];
 
 _Static_assert(sizeof(struct thaw_surface_k) == 17 * 4, "kernel parameter block must be packed");
 
-enum surface_kernel {
-	SK_STRENGTH,
-	SK_FIELD,
-	SK_COUNT,
-	SK_SCAN_BLOCK,
-	SK_SCAN_ADD,
-	SK_EMIT,
-	SK_KERNELS
-};
+enum surface_kernel { SK_STRENGTH, SK_FIELD, SK_COUNT, SK_EMIT, SK_KERNELS };
 /* clang-format off */
 static const char *const kernel_names[SK_KERNELS] = {
 	[SK_STRENGTH] = "surface_strength",
 	[SK_FIELD] = "surface_field",
 	[SK_COUNT] = "surface_count",
-	[SK_SCAN_BLOCK] = "surface_scan_block",
-	[SK_SCAN_ADD] = "surface_scan_add",
 	[SK_EMIT] = "surface_emit",
 };
 /* clang-format on */
-
-/* Must match SCAN_ITEMS in cl/surface.cl. */
-#define SCAN_ITEMS 4
-#define SCAN_BLOCK (SCAN_ITEMS * THAW_CL_LOCAL_SIZE)
-/* 256^5 elements is past any grid surface_setup accepts. */
-#define SCAN_LEVELS 6
 
 struct thaw_surface_cl {
 	struct thaw_cl *cl;
@@ -47,11 +31,8 @@ struct thaw_surface_cl {
 	cl_mem table, field;
 	cl_mem strength; /* E_j per particle, strength_cap of them */
 	uint32_t strength_cap;
-	/* scan[0] is the per-cell count/offset array (ncells + 1); scan[l + 1]
-	 * holds the block totals of scan[l]. */
-	cl_mem scan[SCAN_LEVELS + 1];
-	cl_uint scan_n[SCAN_LEVELS + 1];
-	int levels;
+	cl_mem offsets; /* per-cell counts, scanned in place; ncells + 1 */
+	struct thaw_cl_scan *scan;
 	uint32_t total;
 	int counted;
 };
@@ -102,21 +83,9 @@ enum thaw_status thaw_surface_cl_create(struct thaw_cl *cl, const struct thaw_ic
 			      err)))
 		goto err_buffers;
 	size_t n = surface_cell_count(&sc->k) + 1;
-	for (int l = 0;; l++) {
-		size_t groups = (n + SCAN_BLOCK - 1) / SCAN_BLOCK;
-		sc->scan_n[l] = (cl_uint)n;
-		if ((st = make_buffer(sc, n * sizeof(cl_uint), NULL, &sc->scan[l], err)))
-			goto err_buffers;
-		if (l == SCAN_LEVELS) {
-			st = thaw_error_set(err, THAW_ERR_INTERNAL, NULL, 0, 0, NULL,
-					    "surface: scan deeper than %d levels", SCAN_LEVELS);
-			goto err_buffers;
-		}
-		if (n == 1 && l > 0)
-			break;
-		n = groups;
-		sc->levels = l + 1;
-	}
+	if ((st = make_buffer(sc, n * sizeof(cl_uint), NULL, &sc->offsets, err)) ||
+	    (st = thaw_cl_scan_create(cl, n, &sc->scan, err)))
+		goto err_buffers;
 	free(table);
 	*out = sc;
 	return THAW_OK;
@@ -131,44 +100,6 @@ err_alloc:
 	free(sc);
 	free(table);
 	return st;
-}
-
-/* Enqueue a 1-D launch of n work-items (rounded up to the group size). */
-static enum thaw_status launch(struct thaw_surface_cl *sc, enum surface_kernel which, size_t n,
-			       struct thaw_error *err)
-{
-	size_t global = thaw_cl_global_size(n), local = THAW_CL_LOCAL_SIZE;
-	cl_int rc = clEnqueueNDRangeKernel(thaw_cl_queue(sc->cl), sc->kern[which], 1, NULL, &global,
-					   &local, 0, NULL, NULL);
-	return thaw_cl_check(rc, kernel_names[which], err);
-}
-
-static enum thaw_status scan(struct thaw_surface_cl *sc, struct thaw_error *err)
-{
-	enum thaw_status st;
-	cl_kernel kb = sc->kern[SK_SCAN_BLOCK], ka = sc->kern[SK_SCAN_ADD];
-	cl_uint block = SCAN_BLOCK;
-	for (int l = 0; l < sc->levels; l++) {
-		cl_int rc = clSetKernelArg(kb, 0, sizeof(cl_mem), &sc->scan[l]);
-		rc |= clSetKernelArg(kb, 1, sizeof(cl_uint), &sc->scan_n[l]);
-		rc |= clSetKernelArg(kb, 2, sizeof(cl_mem), &sc->scan[l + 1]);
-		rc |= clSetKernelArg(kb, 3, THAW_CL_LOCAL_SIZE * sizeof(cl_uint), NULL);
-		if ((st = thaw_cl_check(rc, "surface_scan_block args", err)) ||
-		    (st = launch(sc, SK_SCAN_BLOCK, (sc->scan_n[l] + SCAN_ITEMS - 1) / SCAN_ITEMS,
-				 err)))
-			return st;
-	}
-	/* The top level fit one block; push its offsets back down. */
-	for (int l = sc->levels - 2; l >= 0; l--) {
-		cl_int rc = clSetKernelArg(ka, 0, sizeof(cl_mem), &sc->scan[l]);
-		rc |= clSetKernelArg(ka, 1, sizeof(cl_uint), &sc->scan_n[l]);
-		rc |= clSetKernelArg(ka, 2, sizeof(cl_uint), &block);
-		rc |= clSetKernelArg(ka, 3, sizeof(cl_mem), &sc->scan[l + 1]);
-		if ((st = thaw_cl_check(rc, "surface_scan_add args", err)) ||
-		    (st = launch(sc, SK_SCAN_ADD, sc->scan_n[l], err)))
-			return st;
-	}
-	return THAW_OK;
 }
 
 enum thaw_status thaw_surface_cl_count(struct thaw_surface_cl *sc, const struct thaw_ice *ice,
@@ -198,31 +129,22 @@ enum thaw_status thaw_surface_cl_count(struct thaw_surface_cl *sc, const struct 
 	}
 
 	cl_uint nv = (cl_uint)surface_vertex_count(&k), nc = (cl_uint)surface_cell_count(&k);
-	cl_kernel ks = sc->kern[SK_STRENGTH], kf = sc->kern[SK_FIELD], kc = sc->kern[SK_COUNT];
-	cl_int rc = clSetKernelArg(ks, 0, sizeof(k), &k);
-	rc |= clSetKernelArg(ks, 1, sizeof(cl_uint), &np);
-	rc |= clSetKernelArg(ks, 2, sizeof(cl_mem), &latent);
-	rc |= clSetKernelArg(ks, 3, sizeof(cl_mem), &water);
-	rc |= clSetKernelArg(ks, 4, sizeof(cl_mem), &alive);
-	rc |= clSetKernelArg(ks, 5, sizeof(cl_mem), &sc->strength);
-	rc |= clSetKernelArg(kf, 0, sizeof(k), &k);
-	rc |= clSetKernelArg(kf, 1, sizeof(cl_uint), &nv);
-	rc |= clSetKernelArg(kf, 2, sizeof(cl_mem), &cell);
-	rc |= clSetKernelArg(kf, 3, sizeof(cl_mem), &sc->strength);
-	rc |= clSetKernelArg(kf, 4, sizeof(cl_mem), &sc->field);
-	rc |= clSetKernelArg(kc, 0, sizeof(k), &k);
-	rc |= clSetKernelArg(kc, 1, sizeof(cl_uint), &nc);
-	rc |= clSetKernelArg(kc, 2, sizeof(cl_mem), &sc->field);
-	rc |= clSetKernelArg(kc, 3, sizeof(cl_mem), &sc->table);
-	rc |= clSetKernelArg(kc, 4, sizeof(cl_mem), &sc->scan[0]);
-	if ((st = thaw_cl_check(rc, "surface count args", err)) ||
-	    (np && (st = launch(sc, SK_STRENGTH, np, err))) ||
-	    (st = launch(sc, SK_FIELD, nv, err)) ||
-	    (st = launch(sc, SK_COUNT, (size_t)nc + 1, err)) || (st = scan(sc, err)))
+	/* counts[nc] = 0, so the scan leaves the total in offsets[nc]. */
+	if ((st = THAW_CL_LAUNCH(sc->cl, sc->kern[SK_STRENGTH], np, err, THAW_CL_ARG(k),
+				 THAW_CL_ARG(np), THAW_CL_ARG(latent), THAW_CL_ARG(water),
+				 THAW_CL_ARG(alive), THAW_CL_ARG(sc->strength))) ||
+	    (st = THAW_CL_LAUNCH(sc->cl, sc->kern[SK_FIELD], nv, err, THAW_CL_ARG(k),
+				 THAW_CL_ARG(nv), THAW_CL_ARG(cell), THAW_CL_ARG(sc->strength),
+				 THAW_CL_ARG(sc->field))) ||
+	    (st = THAW_CL_LAUNCH(sc->cl, sc->kern[SK_COUNT], (size_t)nc + 1, err, THAW_CL_ARG(k),
+				 THAW_CL_ARG(nc), THAW_CL_ARG(sc->field), THAW_CL_ARG(sc->table),
+				 THAW_CL_ARG(sc->offsets))) ||
+	    (st = thaw_cl_scan_enqueue(sc->scan, sc->offsets, (size_t)nc + 1, err)))
 		return st;
 	cl_uint total = 0;
-	rc = clEnqueueReadBuffer(thaw_cl_queue(sc->cl), sc->scan[0], CL_TRUE, nc * sizeof(cl_uint),
-				 sizeof(cl_uint), &total, 0, NULL, NULL);
+	cl_int rc =
+	    clEnqueueReadBuffer(thaw_cl_queue(sc->cl), sc->offsets, CL_TRUE, nc * sizeof(cl_uint),
+				sizeof(cl_uint), &total, 0, NULL, NULL);
 	if ((st = thaw_cl_check(rc, "reading the triangle count", err)))
 		return st;
 	sc->total = total;
@@ -252,16 +174,9 @@ enum thaw_status thaw_surface_cl_emit(struct thaw_surface_cl *sc, cl_mem verts_o
 		    "surface: output buffer holds %zu bytes, %u triangles need %zu", have,
 		    sc->total, need);
 	cl_uint nc = (cl_uint)surface_cell_count(&sc->k);
-	cl_kernel ke = sc->kern[SK_EMIT];
-	rc = clSetKernelArg(ke, 0, sizeof(sc->k), &sc->k);
-	rc |= clSetKernelArg(ke, 1, sizeof(cl_uint), &nc);
-	rc |= clSetKernelArg(ke, 2, sizeof(cl_mem), &sc->field);
-	rc |= clSetKernelArg(ke, 3, sizeof(cl_mem), &sc->table);
-	rc |= clSetKernelArg(ke, 4, sizeof(cl_mem), &sc->scan[0]);
-	rc |= clSetKernelArg(ke, 5, sizeof(cl_mem), &verts_out);
-	if ((st = thaw_cl_check(rc, "surface_emit args", err)))
-		return st;
-	return launch(sc, SK_EMIT, nc, err);
+	return THAW_CL_LAUNCH(sc->cl, sc->kern[SK_EMIT], nc, err, THAW_CL_ARG(sc->k),
+			      THAW_CL_ARG(nc), THAW_CL_ARG(sc->field), THAW_CL_ARG(sc->table),
+			      THAW_CL_ARG(sc->offsets), THAW_CL_ARG(verts_out));
 }
 
 void thaw_surface_grid_of(const struct thaw_surface_cl *sc, struct thaw_surface_grid *grid)
@@ -273,9 +188,9 @@ void thaw_surface_cl_destroy(struct thaw_surface_cl *sc)
 {
 	if (!sc)
 		return;
-	for (int l = 0; l <= SCAN_LEVELS; l++)
-		if (sc->scan[l])
-			clReleaseMemObject(sc->scan[l]);
+	thaw_cl_scan_destroy(sc->scan);
+	if (sc->offsets)
+		clReleaseMemObject(sc->offsets);
 	if (sc->field)
 		clReleaseMemObject(sc->field);
 	if (sc->strength)

@@ -1,80 +1,11 @@
 /*
- * thermal_cl_step.c — one call of the OpenCL path: bind the per-call
- * constants, enqueue every step without a finish, and (with totals) tally
- * and read back once.
+ * thermal_cl_step.c — one call of the OpenCL path: enqueue every step
+ * without a finish, and (with totals) tally and read back once.
  */
 #include <stdlib.h>
 #include <string.h>
 
 #include "thermal_cl_priv.h"
-
-/* Argument a of kern is sizes[a] bytes at ptrs[a]. */
-static enum thaw_status set_args(cl_kernel kern, const char *name, const void *const *ptrs,
-                                 const size_t *sizes, size_t n, struct thaw_error *err)
-{
-	for (size_t a = 0; a < n; a++) {
-		cl_int rc = clSetKernelArg(kern, (cl_uint)a, sizes[a], ptrs[a]);
-		if (rc != CL_SUCCESS)
-			return thaw_cl_check(rc, name, err);
-	}
-	return THAW_OK;
-}
-
-#define SET_ARGS(kern, name, ptrs, sizes)                                                   \
-	set_args(kern, name, ptrs, sizes, sizeof(ptrs) / sizeof(ptrs[0]), err)
-
-/* The order of each list is the kernel's parameter order in cl/thermal.cl.
- * Arguments that change within a call (photon source, slot, e_p) are set
- * where they change. */
-static enum thaw_status bind(struct thaw_thermal_cl *tc, struct thaw_error *err)
-{
-	const struct thaw_ice_buffers *b = &tc->buf;
-	cl_mem *s = tc->scratch;
-	const struct thaw_thermal_k *k = &tc->plan.k;
-	const struct thaw_photon_grid *g = &tc->plan.grid;
-	const size_t m = sizeof(cl_mem), u = sizeof(cl_uint), ks = sizeof(*k);
-	const void *pho[] = {g, &b->cell, &b->alive, &s[THERMAL_S_HITS], &tc->counts};
-	const size_t pho_sz[] = {sizeof(*g), m, m, m, m};
-	const void *dep[] = {&tc->count, NULL, &s[THERMAL_S_HITS], &s[THERMAL_S_PHOTON]};
-	const size_t dep_sz[] = {u, sizeof(float), m, m};
-	const void *gat[] = {&tc->count, k, &s[THERMAL_S_OFFSETS], &b->ijk, &b->cell,
-	                     &b->nbr, &b->temperature, &b->latent, &b->alive,
-	                     &s[THERMAL_S_PHOTON], &s[THERMAL_S_Q], &s[THERMAL_S_AIR]};
-	const size_t gat_sz[] = {u, ks, m, m, m, m, m, m, m, m, m, m};
-	const void *app[] = {&tc->count, k, &s[THERMAL_S_Q], &s[THERMAL_S_CARRY],
-	                     &b->temperature, &b->latent, &b->water, &b->alive};
-	const size_t app_sz[] = {u, ks, m, m, m, m, m, m};
-	const void *nbr[] = {&tc->count, &b->nbr, &b->alive};
-	const size_t nbr_sz[] = {u, m, m};
-	const void *tal[] = {&tc->count, k, &s[THERMAL_S_T0], &s[THERMAL_S_E0],
-	                     &s[THERMAL_S_ALIVE0], &b->temperature, &b->latent, &b->water,
-	                     &b->alive, &s[THERMAL_S_CARRY], &s[THERMAL_S_PARTIAL]};
-	const size_t tal_sz[] = {u, ks, m, m, m, m, m, m, m, m, m};
-	enum thaw_status rc;
-	/* thermal_photons: (photons, src) are 0 and 1, slot is 7 */
-	for (size_t a = 0; a < sizeof(pho) / sizeof(pho[0]); a++) {
-		cl_int cr = clSetKernelArg(tc->kern[THERMAL_K_PHOTONS], (cl_uint)(a + 2), pho_sz[a],
-		                           pho[a]);
-		if (cr != CL_SUCCESS)
-			return thaw_cl_check(cr, "thermal_photons args", err);
-	}
-	/* thermal_deposit: e_p (1) is set per source */
-	for (size_t a = 0; a < sizeof(dep) / sizeof(dep[0]); a++) {
-		if (!dep[a])
-			continue;
-		cl_int cr =
-			clSetKernelArg(tc->kern[THERMAL_K_DEPOSIT], (cl_uint)a, dep_sz[a], dep[a]);
-		if (cr != CL_SUCCESS)
-			return thaw_cl_check(cr, "thermal_deposit args", err);
-	}
-	if ((rc = SET_ARGS(tc->kern[THERMAL_K_GATHER], "thermal_gather args", gat, gat_sz)) ||
-	    (rc = SET_ARGS(tc->kern[THERMAL_K_APPLY], "thermal_apply args", app, app_sz)) ||
-	    (rc = SET_ARGS(tc->kern[THERMAL_K_NEIGHBOURS], "thermal_neighbours args", nbr,
-	                   nbr_sz)) ||
-	    (rc = SET_ARGS(tc->kern[THERMAL_K_TALLY], "thermal_tally args", tal, tal_sz)))
-		return rc;
-	return THAW_OK;
-}
 
 /* Stencil, carry, air sums and photon counts for a call of `steps`. */
 static enum thaw_status prepare(struct thaw_thermal_cl *tc, int steps, int snapshot,
@@ -138,39 +69,50 @@ static enum thaw_status prepare(struct thaw_thermal_cl *tc, int steps, int snaps
 	return thaw_cl_check(rc, "clEnqueueCopyBuffer (snapshot)", err);
 }
 
-static enum thaw_status launch(struct thaw_thermal_cl *tc, enum thermal_kernel kern, size_t n,
-                               struct thaw_error *err)
-{
-	size_t global = thaw_cl_global_size(n), local = THAW_CL_LOCAL_SIZE;
-	cl_int rc = clEnqueueNDRangeKernel(thaw_cl_queue(tc->cl), tc->kern[kern], 1, NULL, &global,
-	                                   &local, 0, NULL, NULL);
-	return thaw_cl_check(rc, "clEnqueueNDRangeKernel (thermal)", err);
-}
-
-/* Eqs. 3.5-3.7 for step `step` (slot st of the call). */
+/* Eqs. 3.5-3.7 for step `step` (slot st of the call).  Each launch lists
+ * its arguments in the kernel's parameter order in cl/thermal.cl. */
 static enum thaw_status photons(struct thaw_thermal_cl *tc, unsigned step, int st,
                                 struct thaw_error *err)
 {
 	const struct thermal_plan *plan = &tc->plan;
-	cl_kernel kp = tc->kern[THERMAL_K_PHOTONS], kd = tc->kern[THERMAL_K_DEPOSIT];
-	for (int s = 0; s < plan->source_count; s++) {
+	const struct thaw_ice_buffers *b = &tc->buf;
+	cl_mem *sc = tc->scratch;
+	enum thaw_status rc = THAW_OK;
+	for (int s = 0; s < plan->source_count && !rc; s++) {
 		struct thaw_photon_source src = plan->src[s].k;
 		cl_uint np = plan->src[s].photons, slot = (cl_uint)(st * plan->source_count + s);
 		src.key = thermal_photon_key(plan, s, step);
-		cl_int rc = clSetKernelArg(kp, 0, sizeof(np), &np);
-		if (rc == CL_SUCCESS)
-			rc = clSetKernelArg(kp, 1, sizeof(src), &src);
-		if (rc == CL_SUCCESS)
-			rc = clSetKernelArg(kp, 7, sizeof(slot), &slot);
-		if (rc == CL_SUCCESS)
-			rc = clSetKernelArg(kd, 1, sizeof(float), &plan->src[s].e_p);
-		if (rc != CL_SUCCESS)
-			return thaw_cl_check(rc, "thermal_photons args", err);
-		enum thaw_status st2 = launch(tc, THERMAL_K_PHOTONS, np, err);
-		if (st2 || (st2 = launch(tc, THERMAL_K_DEPOSIT, tc->count, err)))
-			return st2;
+		rc = THAW_CL_LAUNCH(tc->cl, tc->kern[THERMAL_K_PHOTONS], np, err, THAW_CL_ARG(np),
+				    THAW_CL_ARG(src), THAW_CL_ARG(plan->grid), THAW_CL_ARG(b->cell),
+				    THAW_CL_ARG(b->alive), THAW_CL_ARG(sc[THERMAL_S_HITS]),
+				    THAW_CL_ARG(tc->counts), THAW_CL_ARG(slot));
+		if (!rc)
+			rc = THAW_CL_LAUNCH(tc->cl, tc->kern[THERMAL_K_DEPOSIT], tc->count, err,
+					    THAW_CL_ARG(tc->count), THAW_CL_ARG(plan->src[s].e_p),
+					    THAW_CL_ARG(sc[THERMAL_S_HITS]),
+					    THAW_CL_ARG(sc[THERMAL_S_PHOTON]));
 	}
-	return THAW_OK;
+	return rc;
+}
+
+/* Eqs. 3.1-3.3 and the phase change: one substep. */
+static enum thaw_status substep(struct thaw_thermal_cl *tc, struct thaw_error *err)
+{
+	const struct thaw_ice_buffers *b = &tc->buf;
+	cl_mem *s = tc->scratch;
+	const struct thaw_thermal_k *k = &tc->plan.k;
+	enum thaw_status rc = THAW_CL_LAUNCH(
+	    tc->cl, tc->kern[THERMAL_K_GATHER], tc->count, err, THAW_CL_ARG(tc->count),
+	    THAW_CL_ARG(*k), THAW_CL_ARG(s[THERMAL_S_OFFSETS]), THAW_CL_ARG(b->ijk),
+	    THAW_CL_ARG(b->cell), THAW_CL_ARG(b->nbr), THAW_CL_ARG(b->temperature),
+	    THAW_CL_ARG(b->latent), THAW_CL_ARG(b->alive), THAW_CL_ARG(s[THERMAL_S_PHOTON]),
+	    THAW_CL_ARG(s[THERMAL_S_Q]), THAW_CL_ARG(s[THERMAL_S_AIR]));
+	if (rc)
+		return rc;
+	return THAW_CL_LAUNCH(tc->cl, tc->kern[THERMAL_K_APPLY], tc->count, err,
+			      THAW_CL_ARG(tc->count), THAW_CL_ARG(*k), THAW_CL_ARG(s[THERMAL_S_Q]),
+			      THAW_CL_ARG(s[THERMAL_S_CARRY]), THAW_CL_ARG(b->temperature),
+			      THAW_CL_ARG(b->latent), THAW_CL_ARG(b->water), THAW_CL_ARG(b->alive));
 }
 
 static enum thaw_status tally(struct thaw_thermal_cl *tc, int steps,
@@ -179,7 +121,14 @@ static enum thaw_status tally(struct thaw_thermal_cl *tc, int steps,
 	cl_command_queue q = thaw_cl_queue(tc->cl);
 	const struct thermal_plan *plan = &tc->plan;
 	size_t slots = (size_t)steps * plan->source_count;
-	enum thaw_status st = launch(tc, THERMAL_K_TALLY, tc->count, err);
+	const struct thaw_ice_buffers *b = &tc->buf;
+	cl_mem *s = tc->scratch;
+	enum thaw_status st = THAW_CL_LAUNCH(
+	    tc->cl, tc->kern[THERMAL_K_TALLY], tc->count, err, THAW_CL_ARG(tc->count),
+	    THAW_CL_ARG(plan->k), THAW_CL_ARG(s[THERMAL_S_T0]), THAW_CL_ARG(s[THERMAL_S_E0]),
+	    THAW_CL_ARG(s[THERMAL_S_ALIVE0]), THAW_CL_ARG(b->temperature), THAW_CL_ARG(b->latent),
+	    THAW_CL_ARG(b->water), THAW_CL_ARG(b->alive), THAW_CL_ARG(s[THERMAL_S_CARRY]),
+	    THAW_CL_ARG(s[THERMAL_S_PARTIAL]));
 	if (st)
 		return st;
 	const struct {
@@ -236,18 +185,19 @@ enum thaw_status thaw_thermal_cl_step(struct thaw_thermal_cl *tc, const struct t
 			                   (const uint64_t[THAW_SCENE_MAX_SOURCES]){0});
 		return THAW_OK;
 	}
-	if ((rc = prepare(tc, steps, totals != NULL, err)) || (rc = bind(tc, err)))
+	if ((rc = prepare(tc, steps, totals != NULL, err)))
 		return rc;
 	for (int st = 0; st < steps; st++) {
 		/* In-order queue: each kernel sees all of the one before. */
 		if ((rc = photons(tc, tc->plan.first_step + (unsigned)st, st, err)))
 			return rc;
 		for (int sub = 0; sub < tc->plan.substeps; sub++)
-			if ((rc = launch(tc, THERMAL_K_GATHER, tc->count, err)) ||
-			    (rc = launch(tc, THERMAL_K_APPLY, tc->count, err)))
+			if ((rc = substep(tc, err)))
 				return rc;
 	}
-	if ((rc = launch(tc, THERMAL_K_NEIGHBOURS, tc->count, err)))
+	if ((rc = THAW_CL_LAUNCH(tc->cl, tc->kern[THERMAL_K_NEIGHBOURS], tc->count, err,
+				 THAW_CL_ARG(tc->count), THAW_CL_ARG(tc->buf.nbr),
+				 THAW_CL_ARG(tc->buf.alive))))
 		return rc;
 	return totals ? tally(tc, steps, totals, err) : THAW_OK;
 }

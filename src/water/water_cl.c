@@ -14,8 +14,6 @@ extern const char thaw_water_cl_source[];
 
 _Static_assert(sizeof(struct thaw_water_k) == 59 * 4, "thaw_water_k layout");
 
-#define SCAN_MAX_LEVELS 8
-
 enum water_kernel {
 	K_RELEASE,
 	K_ABSORB,
@@ -24,8 +22,6 @@ enum water_kernel {
 	K_CLAIM,
 	K_DRIP,
 	K_KEYS,
-	K_SCAN_LOCAL,
-	K_SCAN_ADD,
 	K_SCATTER,
 	K_SORT_CELLS,
 	K_REORDER,
@@ -44,8 +40,6 @@ static const char *const kernel_names[K_COUNT] = {
     [K_CLAIM] = "water_claim",
     [K_DRIP] = "water_drip",
     [K_KEYS] = "water_keys",
-    [K_SCAN_LOCAL] = "water_scan_local",
-    [K_SCAN_ADD] = "water_scan_add",
     [K_SCATTER] = "water_scatter",
     [K_SORT_CELLS] = "water_sort_cells",
     [K_REORDER] = "water_reorder",
@@ -68,9 +62,7 @@ struct thaw_water_cl {
 	int pi, qi; /* which copy holds pos/vel, and vq/tag */
 	cl_mem key, sorted, cell_start, fill, density, prho2, counter, spheres;
 	cl_mem coast_counter; /* THAW_WATER_COAST_MOVES, _COASTED */
-	cl_mem scan[SCAN_MAX_LEVELS + 1]; /* scan[0] is cell_start */
-	cl_uint scan_n[SCAN_MAX_LEVELS + 1];
-	int scan_levels;
+	struct thaw_cl_scan *scan; /* of cell_start */
 	struct thaw_water shadow; /* params and counters; no arrays */
 	struct thaw_water_k base;
 };
@@ -86,8 +78,7 @@ void thaw_water_cl_destroy(struct thaw_water_cl *wc)
 {
 	if (!wc)
 		return;
-	for (int l = 1; l <= SCAN_MAX_LEVELS; l++)
-		release(&wc->scan[l]);
+	thaw_cl_scan_destroy(wc->scan);
 	cl_mem *m[] = {&wc->key,     &wc->sorted,    &wc->cell_start, &wc->fill,
 		       &wc->density, &wc->prho2,     &wc->counter,    &wc->spheres,
 		       &wc->ice_vq,  &wc->ice_carry, &wc->ice_delta,  &wc->ice_flags,
@@ -159,24 +150,7 @@ static enum thaw_status make_buffers(struct thaw_water_cl *wc, const struct thaw
 	for (size_t i = 0; i < sizeof(b) / sizeof(b[0]); i++)
 		if ((rc = buffer(wc, b[i].size, b[i].host, b[i].out, err)))
 			return rc;
-	/* Scan levels: each level's work-group sums are the next level. */
-	wc->scan[0] = wc->cell_start;
-	wc->scan_n[0] = wc->base.ncells + 1;
-	int l = 0;
-	while (1) {
-		cl_uint groups = (wc->scan_n[l] + THAW_CL_LOCAL_SIZE - 1) / THAW_CL_LOCAL_SIZE;
-		if (l == SCAN_MAX_LEVELS)
-			return thaw_error_set(err, THAW_ERR_INTERNAL, NULL, 0, 0, NULL,
-					      "water: scan needs too many levels");
-		wc->scan_n[l + 1] = groups;
-		if ((rc = buffer(wc, (size_t)groups * 4, NULL, &wc->scan[l + 1], err)))
-			return rc;
-		l++;
-		if (groups == 1)
-			break;
-	}
-	wc->scan_levels = l;
-	return THAW_OK;
+	return thaw_cl_scan_create(wc->cl, nc, &wc->scan, err);
 }
 
 /* Without ice the kernels still need valid buffers behind cell and alive. */
@@ -231,10 +205,9 @@ enum thaw_status thaw_water_cl_create(struct thaw_cl *cl, const struct thaw_ice 
 		goto err_wc;
 	if ((rc = make_buffers(wc, w, err)))
 		goto err_wc;
-	char opts[160];
 	/* Bit-for-bit agreement with the C twin needs IEEE divide and sqrt. */
-	snprintf(opts, sizeof(opts), "-DTHAW_LOCAL_SIZE=%d%s", THAW_CL_LOCAL_SIZE,
-		 correctly_rounded_sqrt(cl) ? " -cl-fp32-correctly-rounded-divide-sqrt" : "");
+	const char *opts =
+	    correctly_rounded_sqrt(cl) ? "-cl-fp32-correctly-rounded-divide-sqrt" : NULL;
 	if ((rc = thaw_cl_build(cl, thaw_water_cl_source, "water.cl", opts, &wc->prog, err)))
 		goto err_wc;
 	if ((rc = thaw_cl_kernels(wc->prog, kernel_names, K_COUNT, wc->kern, err))) {
@@ -249,35 +222,6 @@ err_wc:
 	return rc;
 }
 
-/* Set kernel kern's arguments: sizes[a] bytes at ptrs[a]. */
-static enum thaw_status args(cl_kernel kern, const void *const *ptrs, const size_t *sizes, size_t n,
-			     struct thaw_error *err)
-{
-	for (size_t a = 0; a < n; a++) {
-		cl_int rc = clSetKernelArg(kern, (cl_uint)a, sizes[a], ptrs[a]);
-		if (rc != CL_SUCCESS)
-			return thaw_cl_check(rc, "clSetKernelArg (water)", err);
-	}
-	return THAW_OK;
-}
-
-static enum thaw_status run(struct thaw_water_cl *wc, enum water_kernel kid, size_t n,
-			    const void *const *ptrs, const size_t *sizes, size_t nargs,
-			    struct thaw_error *err)
-{
-	enum thaw_status rc = args(wc->kern[kid], ptrs, sizes, nargs, err);
-	if (rc || n == 0)
-		return rc;
-	size_t global = thaw_cl_global_size(n), local = THAW_CL_LOCAL_SIZE;
-	cl_int cr = clEnqueueNDRangeKernel(thaw_cl_queue(wc->cl), wc->kern[kid], 1, NULL, &global,
-					   &local, 0, NULL, NULL);
-	return cr == CL_SUCCESS ? THAW_OK : thaw_cl_check(cr, kernel_names[kid], err);
-}
-
-#define RUN(kid, n, ptrs, sizes) run(wc, kid, n, ptrs, sizes, sizeof(ptrs) / sizeof(ptrs[0]), err)
-
-static const size_t M = sizeof(cl_mem), U = sizeof(cl_uint), KS = sizeof(struct thaw_water_k);
-
 static enum thaw_status fill_uint(struct thaw_water_cl *wc, cl_mem m, cl_uint value, size_t n,
 				  struct thaw_error *err)
 {
@@ -291,40 +235,46 @@ static enum thaw_status virtual_water(struct thaw_water_cl *wc, const struct tha
 				      struct thaw_error *err)
 {
 	const struct thaw_ice_buffers *b = &wc->ib;
-	cl_mem *pos = &wc->pos[wc->pi], *vel = &wc->vel[wc->pi];
-	cl_mem *pvq = &wc->pvq[wc->qi], *ptag = &wc->ptag[wc->qi];
+	cl_mem pos = wc->pos[wc->pi], vel = wc->vel[wc->pi];
+	cl_mem pvq = wc->pvq[wc->qi], ptag = wc->ptag[wc->qi];
 	size_t ni = k->ice_count;
 	int moving = !(k->flags & THAW_WATER_NO_TRANSFER);
-	const void *rel[] = {k,		  &b->ijk,	  &b->cell,	  &b->alive, &b->water,
-			     &wc->ice_vq, &wc->ice_carry, &wc->ice_delta, pos,	     vel,
-			     pvq,	  ptag,		  &wc->counter,	  &wc->cell_start};
-	const size_t rel_sz[] = {KS, M, M, M, M, M, M, M, M, M, M, M, M, M};
-	const void *abs[] = {k, &b->cell, &b->alive, pos, vel, pvq, &wc->ice_delta};
-	const size_t abs_sz[] = {KS, M, M, M, M, M, M};
-	const void *app[] = {k, &wc->ice_vq, &wc->ice_delta};
-	const size_t app_sz[] = {KS, M, M};
-	const void *tra[] = {k,		  &b->ijk,	  &b->cell,	 &b->alive,
-			     &wc->ice_vq, &wc->ice_delta, &wc->ice_flags};
-	const size_t tra_sz[] = {KS, M, M, M, M, M, M};
-	const void *cla[] = {k,		   &b->ijk,	   &b->cell, &b->alive,	     &wc->ice_vq,
-			     &wc->ice_delta, &wc->ice_flags, pos,	     pvq, &wc->cell_start,
-			     &wc->claim};
-	const size_t cla_sz[] = {KS, M, M, M, M, M, M, M, M, M, M};
-	const void *dri[] = {
-	    k,	       &b->ijk, &b->cell, &b->alive, &wc->ice_vq, &wc->ice_delta, &wc->ice_flags,
-	    &b->water, pos,	vel,	  pvq,	     ptag,	  &wc->counter, &wc->cell_start,
-	    &wc->claim};
-	const size_t dri_sz[] = {KS, M, M, M, M, M, M, M, M, M, M, M, M, M, M};
+	cl_kernel *kn = wc->kern;
 	enum thaw_status rc;
-	if ((rc = RUN(K_RELEASE, ni, rel, rel_sz)) ||
-	    (moving && (rc = RUN(K_ABSORB, k->count0, abs, abs_sz))) ||
-	    (rc = RUN(K_APPLY, ni, app, app_sz)) ||
-	    (moving && (rc = RUN(K_TRANSFER, ni, tra, tra_sz))) ||
-	    (moving && (rc = fill_uint(wc, wc->claim, 0xffffffffu, wc->claim_n, err))) ||
-	    (moving && (rc = RUN(K_CLAIM, ni, cla, cla_sz))) ||
-	    (rc = RUN(K_DRIP, ni, dri, dri_sz)))
-		return rc;
-	return THAW_OK;
+	rc = THAW_CL_LAUNCH(wc->cl, kn[K_RELEASE], ni, err, THAW_CL_ARG(*k), THAW_CL_ARG(b->ijk),
+			    THAW_CL_ARG(b->cell), THAW_CL_ARG(b->alive), THAW_CL_ARG(b->water),
+			    THAW_CL_ARG(wc->ice_vq), THAW_CL_ARG(wc->ice_carry),
+			    THAW_CL_ARG(wc->ice_delta), THAW_CL_ARG(pos), THAW_CL_ARG(vel),
+			    THAW_CL_ARG(pvq), THAW_CL_ARG(ptag), THAW_CL_ARG(wc->counter),
+			    THAW_CL_ARG(wc->cell_start));
+	if (!rc && moving)
+		rc = THAW_CL_LAUNCH(wc->cl, kn[K_ABSORB], k->count0, err, THAW_CL_ARG(*k),
+				    THAW_CL_ARG(b->cell), THAW_CL_ARG(b->alive), THAW_CL_ARG(pos),
+				    THAW_CL_ARG(vel), THAW_CL_ARG(pvq), THAW_CL_ARG(wc->ice_delta));
+	if (!rc)
+		rc = THAW_CL_LAUNCH(wc->cl, kn[K_APPLY], ni, err, THAW_CL_ARG(*k),
+				    THAW_CL_ARG(wc->ice_vq), THAW_CL_ARG(wc->ice_delta));
+	if (!rc && moving)
+		rc = THAW_CL_LAUNCH(wc->cl, kn[K_TRANSFER], ni, err, THAW_CL_ARG(*k),
+				    THAW_CL_ARG(b->ijk), THAW_CL_ARG(b->cell),
+				    THAW_CL_ARG(b->alive), THAW_CL_ARG(wc->ice_vq),
+				    THAW_CL_ARG(wc->ice_delta), THAW_CL_ARG(wc->ice_flags));
+	if (!rc && moving)
+		rc = fill_uint(wc, wc->claim, 0xffffffffu, wc->claim_n, err);
+	if (!rc && moving)
+		rc = THAW_CL_LAUNCH(
+		    wc->cl, kn[K_CLAIM], ni, err, THAW_CL_ARG(*k), THAW_CL_ARG(b->ijk),
+		    THAW_CL_ARG(b->cell), THAW_CL_ARG(b->alive), THAW_CL_ARG(wc->ice_vq),
+		    THAW_CL_ARG(wc->ice_delta), THAW_CL_ARG(wc->ice_flags), THAW_CL_ARG(pos),
+		    THAW_CL_ARG(pvq), THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(wc->claim));
+	if (!rc)
+		rc = THAW_CL_LAUNCH(
+		    wc->cl, kn[K_DRIP], ni, err, THAW_CL_ARG(*k), THAW_CL_ARG(b->ijk),
+		    THAW_CL_ARG(b->cell), THAW_CL_ARG(b->alive), THAW_CL_ARG(wc->ice_vq),
+		    THAW_CL_ARG(wc->ice_delta), THAW_CL_ARG(wc->ice_flags), THAW_CL_ARG(b->water),
+		    THAW_CL_ARG(pos), THAW_CL_ARG(vel), THAW_CL_ARG(pvq), THAW_CL_ARG(ptag),
+		    THAW_CL_ARG(wc->counter), THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(wc->claim));
+	return rc;
 }
 
 /* Counting sort into cell order (water_keys .. water_reorder); n slots. */
@@ -333,50 +283,28 @@ static enum thaw_status sort_particles(struct thaw_water_cl *wc, const struct th
 {
 	enum thaw_status rc;
 	cl_uint nc = k->ncells;
-	if ((rc = fill_uint(wc, wc->cell_start, 0, (size_t)nc + 2, err)))
-		return rc;
-	const void *keys[] = {k, &n, &wc->pos[wc->pi], &wc->pvq[wc->qi], &wc->key, &wc->cell_start};
-	const size_t keys_sz[] = {KS, U, M, M, M, M};
-	if ((rc = RUN(K_KEYS, n, keys, keys_sz)))
-		return rc;
-	for (int l = 0; l < wc->scan_levels; l++) {
-		const void *a[] = {&wc->scan_n[l], &wc->scan[l], &wc->scan[l + 1]};
-		const size_t a_sz[] = {U, M, M};
-		if ((rc = RUN(K_SCAN_LOCAL, wc->scan_n[l], a, a_sz)))
-			return rc;
-	}
-	for (int l = wc->scan_levels - 2; l >= 0; l--) {
-		const void *a[] = {&wc->scan_n[l], &wc->scan[l], &wc->scan[l + 1]};
-		const size_t a_sz[] = {U, M, M};
-		if ((rc = RUN(K_SCAN_ADD, wc->scan_n[l], a, a_sz)))
-			return rc;
-	}
-	/* the grand total lands after the gone particles' bucket */
-	cl_int cr = clEnqueueCopyBuffer(thaw_cl_queue(wc->cl), wc->scan[wc->scan_levels],
-					wc->cell_start, 0, ((size_t)nc + 1) * 4, 4, 0, NULL, NULL);
-	if (cr != CL_SUCCESS)
-		return thaw_cl_check(cr, "clEnqueueCopyBuffer (scan total)", err);
-	if ((rc = fill_uint(wc, wc->fill, 0, (size_t)nc + 1, err)))
-		return rc;
-	const void *sc[] = {&n, &wc->key, &wc->cell_start, &wc->fill, &wc->sorted};
-	const size_t sc_sz[] = {U, M, M, M, M};
-	const void *so[] = {k, &wc->cell_start, &wc->sorted, &wc->ptag[wc->qi]};
-	const size_t so_sz[] = {KS, M, M, M};
+	cl_kernel *kn = wc->kern;
 	int pj = 1 - wc->pi, qj = 1 - wc->qi;
-	const void *re[] = {k,
-			    &n,
-			    &wc->cell_start,
-			    &wc->sorted,
-			    &wc->pos[wc->pi],
-			    &wc->vel[wc->pi],
-			    &wc->pvq[wc->qi],
-			    &wc->pos[pj],
-			    &wc->vel[pj],
-			    &wc->pvq[qj],
-			    &wc->ptag[qj]};
-	const size_t re_sz[] = {KS, U, M, M, M, M, M, M, M, M, M};
-	if ((rc = RUN(K_SCATTER, n, sc, sc_sz)) || (rc = RUN(K_SORT_CELLS, nc, so, so_sz)) ||
-	    (rc = RUN(K_REORDER, n, re, re_sz)))
+	/* Counts of the nc cells and the gone particles' bucket, then a zero:
+	 * the scan leaves the grand total there, after the gone bucket. */
+	if ((rc = fill_uint(wc, wc->cell_start, 0, (size_t)nc + 2, err)) ||
+	    (rc = THAW_CL_LAUNCH(wc->cl, kn[K_KEYS], n, err, THAW_CL_ARG(*k), THAW_CL_ARG(n),
+				 THAW_CL_ARG(wc->pos[wc->pi]), THAW_CL_ARG(wc->pvq[wc->qi]),
+				 THAW_CL_ARG(wc->key), THAW_CL_ARG(wc->cell_start))) ||
+	    (rc = thaw_cl_scan_enqueue(wc->scan, wc->cell_start, (size_t)nc + 2, err)) ||
+	    (rc = fill_uint(wc, wc->fill, 0, (size_t)nc + 1, err)) ||
+	    (rc = THAW_CL_LAUNCH(wc->cl, kn[K_SCATTER], n, err, THAW_CL_ARG(n),
+				 THAW_CL_ARG(wc->key), THAW_CL_ARG(wc->cell_start),
+				 THAW_CL_ARG(wc->fill), THAW_CL_ARG(wc->sorted))) ||
+	    (rc = THAW_CL_LAUNCH(wc->cl, kn[K_SORT_CELLS], nc, err, THAW_CL_ARG(*k),
+				 THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(wc->sorted),
+				 THAW_CL_ARG(wc->ptag[wc->qi]))) ||
+	    (rc = THAW_CL_LAUNCH(wc->cl, kn[K_REORDER], n, err, THAW_CL_ARG(*k), THAW_CL_ARG(n),
+				 THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(wc->sorted),
+				 THAW_CL_ARG(wc->pos[wc->pi]), THAW_CL_ARG(wc->vel[wc->pi]),
+				 THAW_CL_ARG(wc->pvq[wc->qi]), THAW_CL_ARG(wc->pos[pj]),
+				 THAW_CL_ARG(wc->vel[pj]), THAW_CL_ARG(wc->pvq[qj]),
+				 THAW_CL_ARG(wc->ptag[qj]))))
 		return rc;
 	wc->pi = pj;
 	wc->qi = qj;
@@ -400,15 +328,18 @@ enum thaw_status water_cl_sph(struct thaw_water_cl *wc, const struct thaw_water_
 			return rc;
 		double t1 = thaw_now_ms();
 		int pj = 1 - wc->pi;
-		const void *de[] = {k,	      &wc->pos[wc->pi], &wc->pvq[wc->qi], &wc->cell_start,
-				    &b->cell, &b->alive,	&wc->density,	  &wc->prho2};
-		const size_t de_sz[] = {KS, M, M, M, M, M, M, M};
-		const void *fo[] = {
-		    k,		 &wc->pos[wc->pi], &wc->vel[wc->pi], &wc->pvq[wc->qi], &wc->density,
-		    &wc->prho2,	 &wc->cell_start,  &b->cell,	     &b->alive,	       &wc->pos[pj],
-		    &wc->vel[pj]};
-		const size_t fo_sz[] = {KS, M, M, M, M, M, M, M, M, M, M};
-		if ((rc = RUN(K_DENSITY, n, de, de_sz)) || (rc = RUN(K_FORCE, n, fo, fo_sz)))
+		cl_mem pos = wc->pos[wc->pi], vel = wc->vel[wc->pi], pvq = wc->pvq[wc->qi];
+		if ((rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DENSITY], n, err, THAW_CL_ARG(*k),
+					 THAW_CL_ARG(pos), THAW_CL_ARG(pvq),
+					 THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(b->cell),
+					 THAW_CL_ARG(b->alive), THAW_CL_ARG(wc->density),
+					 THAW_CL_ARG(wc->prho2))) ||
+		    (rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_FORCE], n, err, THAW_CL_ARG(*k),
+					 THAW_CL_ARG(pos), THAW_CL_ARG(vel), THAW_CL_ARG(pvq),
+					 THAW_CL_ARG(wc->density), THAW_CL_ARG(wc->prho2),
+					 THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(b->cell),
+					 THAW_CL_ARG(b->alive), THAW_CL_ARG(wc->pos[pj]),
+					 THAW_CL_ARG(wc->vel[pj]))))
 			return rc;
 		wc->pi = pj;
 		if (t) {
@@ -451,20 +382,13 @@ static enum thaw_status coast(struct thaw_water_cl *wc, const struct thaw_water_
 			return rc;
 		rounds++;
 		int pj = 1 - wc->pi;
-		const void *co[] = {k,
-				    &wc->pos[wc->pi],
-				    &wc->vel[wc->pi],
-				    &wc->cell_start,
-				    &wc->sorted,
-				    &b->cell,
-				    &b->alive,
-				    &clock[ci],
-				    &clock[1 - ci],
-				    &wc->pos[pj],
-				    &wc->vel[pj],
-				    &wc->coast_counter};
-		const size_t co_sz[] = {KS, M, M, M, M, M, M, M, M, M, M, M};
-		if ((rc = RUN(K_COAST, n, co, co_sz)))
+		if ((rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_COAST], n, err, THAW_CL_ARG(*k),
+					 THAW_CL_ARG(wc->pos[wc->pi]), THAW_CL_ARG(wc->vel[wc->pi]),
+					 THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(wc->sorted),
+					 THAW_CL_ARG(b->cell), THAW_CL_ARG(b->alive),
+					 THAW_CL_ARG(clock[ci]), THAW_CL_ARG(clock[1 - ci]),
+					 THAW_CL_ARG(wc->pos[pj]), THAW_CL_ARG(wc->vel[pj]),
+					 THAW_CL_ARG(wc->coast_counter))))
 			return rc;
 		wc->pi = pj;
 		ci = 1 - ci;
@@ -533,11 +457,11 @@ enum thaw_status thaw_water_cl_step(struct thaw_water_cl *wc, float dt,
 			st.coast_ms = thaw_now_ms() - t2;
 		}
 		if (slots) {
-			const void *sp[] = {&k, &slots, &wc->pos[wc->pi], &wc->pvq[wc->qi],
-					    &wc->spheres};
-			const size_t sp_sz[] = {KS, U, M, M, M};
 			cl_uint live = slots;
-			if ((rc = RUN(K_SPHERES, slots, sp, sp_sz)) ||
+			if ((rc = THAW_CL_LAUNCH(
+				 wc->cl, wc->kern[K_SPHERES], slots, err, THAW_CL_ARG(k),
+				 THAW_CL_ARG(slots), THAW_CL_ARG(wc->pos[wc->pi]),
+				 THAW_CL_ARG(wc->pvq[wc->qi]), THAW_CL_ARG(wc->spheres))) ||
 			    (substeps &&
 			     (rc = read_uint(wc, wc->cell_start, k.ncells, &live, err))))
 				return rc;
