@@ -39,5 +39,5 @@ subdir('src/trace')
 subdir('src/pipeline')
 subdir('src/cli')
 thaw_exe = executable('thaw', thaw_cli_src, include_directories: thaw_inc,
-  dependencies: [thaw_pipeline_dep], install: true)
+  dependencies: thaw_cli_deps, install: true)
 subdir('tests')

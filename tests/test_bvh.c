@@ -1,20 +1,33 @@
 /*
  * tests/test_bvh.c — the C LBVH: Morton codes (thesis 4.1.1), the split
  * levels of thesis figure 4.2, tree validity on random and degenerate soups
- * and sphere sets (thesis 5.5), and traversal against brute force.
+ * and sphere sets (thesis 5.5), and closest hits on the built trees against
+ * brute force.
+ *
+ * The hits are the renderer's: every query is one primary ray through the C
+ * tracer's own trace() (thaw_trace_ref_ray), so the walk, the slab test and
+ * the ray-triangle and ray-sphere tests are the ones that draw the frames.
+ * Brute force is the same tracer over a chain of nodes whose boxes all hold
+ * the whole scene, so its walk runs the ray test on every primitive.
  */
 #include "thaw/bvh.h"
+#include "thaw/trace.h"
 
 #include <stdlib.h>
 #include <string.h>
 
 #include "testutil.h"
+#include "trace_fixture.h"
 
-/* The traversal and the brute force evaluate the same Möller–Trumbore
- * function on the same triangle, so the nearest t must agree exactly; any
- * difference means the box test culled a subtree holding the nearest hit. */
+/* The tree's walk and the brute force run the same ray test on the same
+ * primitive along the same (normalised) ray, so the nearest t must agree
+ * exactly; any difference means a box test culled a subtree holding the
+ * nearest hit. */
 #define RAY_T_TOL 0.0
 #define RAY_COUNT 10000
+/* How far the brute-force chain's boxes reach past the scene (m): far more
+ * than any rounding of the slab test, so no primitive is culled. */
+#define CHAIN_MARGIN 0.5f
 
 static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
 
@@ -347,34 +360,133 @@ static void test_errors(void)
 	CHECK(thaw_bvh_build_ref(tri, 1, lo, lo, &node, &err) == THAW_OK); /* flat box is fine */
 }
 
-static int brute(const float *v, uint32_t n, const float o[3], const float d[3], float *t,
-                 uint32_t *tri)
+/* The tracer as a closest-hit query: no floor, no lights (no shadow rays)
+ * and max_depth 0 (no secondary rays), so the primary ray's one segment
+ * ends on the nearest ice or water, at its t, or on the sky. */
+static struct thaw_scene probe_scene;
+
+static void probe_init(void)
 {
-	float best = INFINITY, th;
-	int hit = 0;
-	thaw_f3 of = thaw_f3_make(o[0], o[1], o[2]), df = thaw_f3_make(d[0], d[1], d[2]);
-	for (uint32_t i = 0; i < n; i++)
-		if (thaw_bvh_ray_tri(of, df, v, i, best, &th)) {
-			best = th;
-			*tri = i;
-			hit = 1;
+	fx_scene(&probe_scene, 1, 1);
+	probe_scene.floor.enabled = 0;
+	probe_scene.light_count = 0;
+	probe_scene.render.max_depth = 0;
+}
+
+/* One ray from o along d through the C tracer's trace(): 1 and *t (m, along
+ * d normalised) if it ends on `want` (THAW_TRACE_END_ICE or _WATER), 0 on
+ * the sky, -1 if the probe failed or the ray ended anywhere else. */
+static int probe(const struct thaw_trace_frame *f, const float o[3], const float d[3], int want,
+                 float *t)
+{
+	static struct thaw_trace_ray_log lg;
+	struct thaw_error err = {0};
+	float rgb[3];
+	if (thaw_trace_ref_ray(&probe_scene, f, o, d, rgb, &lg, &err))
+		return -1;
+	if (lg.n != 1 || lg.dropped)
+		return -1;
+	if (lg.seg[0].end == THAW_TRACE_END_SKY)
+		return 0;
+	if (lg.seg[0].end != want)
+		return -1;
+	*t = lg.seg[0].t;
+	return 1;
+}
+
+static struct thaw_trace_frame tri_frame(const float *v, uint32_t n,
+                                         const struct thaw_bvh_node *nodes)
+{
+	return (struct thaw_trace_frame){.verts_host = v,
+	                                 .nodes_host = nodes,
+	                                 .tri_count = n,
+	                                 .node_count = thaw_bvh_node_count(n)};
+}
+
+static struct thaw_trace_frame sphere_frame(const float *s, uint32_t n,
+                                            const struct thaw_bvh_node *nodes)
+{
+	return (struct thaw_trace_frame){.spheres_host = s,
+	                                 .sphere_nodes_host = nodes,
+	                                 .sphere_count = n,
+	                                 .sphere_node_count = thaw_bvh_node_count(n)};
+}
+
+/*
+ * Brute force in the LBVH node layout: node i holds primitive i and node
+ * i + 1 (the last one the last two primitives), and every box is [lo, hi]
+ * widened by CHAIN_MARGIN, so the tracer's walk enters every node and tests
+ * every primitive, one at a time, with the renderer's own arithmetic.
+ */
+static struct thaw_bvh_node *chain_nodes(uint32_t n, const float lo[3], const float hi[3])
+{
+	uint32_t nn = thaw_bvh_node_count(n);
+	struct thaw_bvh_node *c = calloc(nn ? nn : 1, sizeof(*c));
+	for (uint32_t i = 0; c && i < nn; i++) {
+		for (int a = 0; a < 3; a++) {
+			c[i].bmin[a] = lo[a] - CHAIN_MARGIN;
+			c[i].bmax[a] = hi[a] + CHAIN_MARGIN;
 		}
-	*t = best;
-	return hit;
+		c[i].left = ~(int32_t)i;
+		c[i].right = i + 1 < nn ? (int32_t)(i + 1) : ~(int32_t)(i + 1);
+	}
+	if (c && n == 1)
+		c[0].right = ~0;
+	return c;
+}
+
+/* Exact cases of the tracer's ray-triangle test on the triangle (0,0,0),
+ * (1,0,0), (0,1,0) and on the unit square of two triangles: inside, past
+ * the hypotenuse and an edge, from behind (no culling), in the plane
+ * (parallel), behind the origin, and along the shared diagonal (edges count
+ * as inside, so no ray slips between the two). */
+static void test_ray_tri(void)
+{
+	float v[2 * THAW_BVH_TRI_FLOATS] = {0};
+	const float p[6][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+	for (int k = 0; k < 6; k++)
+		memcpy(v + k * THAW_BVH_VERTEX_FLOATS, p[k], sizeof(p[k]));
+	const float lo[3] = {0, 0, 0}, hi[3] = {1, 1, 0};
+	const float up[3] = {0, 0, 1}, down[3] = {0, 0, -1};
+	const int I = THAW_TRACE_END_ICE;
+	struct thaw_bvh_node *nodes = build(v, 1, lo, hi);
+	struct thaw_trace_frame f = tri_frame(v, 1, nodes);
+	float t = -1;
+	CHECK(probe(&f, (float[3]){0.3f, 0.4f, -2}, up, I, &t) == 1 && t == 2.0f);
+	CHECK(probe(&f, (float[3]){0.3f, 0.4f, -2}, (float[3]){0, 0, 5}, I, &t) == 1 &&
+	      t == 2.0f); /* t in metres, whatever |d| */
+	CHECK(probe(&f, (float[3]){0.3f, 0.4f, 2}, down, I, &t) == 1 && t == 2.0f);
+	CHECK(probe(&f, (float[3]){0.6f, 0.5f, -2}, up, I, &t) == 0);
+	CHECK(probe(&f, (float[3]){-0.01f, 0.5f, -2}, up, I, &t) == 0);
+	CHECK(probe(&f, (float[3]){0.3f, 0.4f, 1}, up, I, &t) == 0);
+	CHECK(probe(&f, (float[3]){-1, 0.2f, 0}, (float[3]){1, 0, 0}, I, &t) == 0);
+	free(nodes);
+	/* The square: (0,0,0), (1,0,0), (1,1,0) and (0,0,0), (1,1,0), (0,1,0). */
+	memcpy(v + 2 * THAW_BVH_VERTEX_FLOATS, p[4], sizeof(p[4]));
+	nodes = build(v, 2, lo, hi);
+	f = tri_frame(v, 2, nodes);
+	for (int k = 1; k < 10; k++) {
+		float x = 0.1f * (float)k;
+		CHECK(probe(&f, (float[3]){x, x, -2}, up, I, &t) == 1 && t == 2.0f);
+	}
+	CHECK(probe(&f, (float[3]){0.9f, 0.2f, -2}, up, I, &t) == 1 && t == 2.0f);
+	CHECK(probe(&f, (float[3]){0.2f, 0.9f, -2}, up, I, &t) == 1 && t == 2.0f);
+	CHECK(probe(&f, (float[3]){1.01f, 0.5f, -2}, up, I, &t) == 0);
+	free(nodes);
 }
 
 /* RAY_COUNT rays from around the cube towards points inside it; one in ten
- * is axis-aligned, so the slab test sees infinite inverse directions. */
+ * is axis-aligned, so the slab test sees (near-)infinite inverse directions.
+ * The tree's walk must find what brute force finds, at the same t. */
 static void test_rays(const float *v, uint32_t n, const char *what)
 {
 	float lo[3], hi[3];
 	soup_bounds(v, n, lo, hi);
-	struct thaw_bvh_node *nodes = build(v, n, lo, hi);
-	uint32_t nn = thaw_bvh_node_count(n), hits = 0, miss_match = 0, t_bad = 0, tri_bad = 0;
-	uint32_t tmax_bad = 0;
+	struct thaw_bvh_node *nodes = build(v, n, lo, hi), *chain = chain_nodes(n, lo, hi);
+	struct thaw_trace_frame ft = tri_frame(v, n, nodes), fb = tri_frame(v, n, chain);
+	uint32_t hits = 0, miss_match = 0, t_bad = 0, probe_bad = 0;
 	for (int r = 0; r < RAY_COUNT; r++) {
-		float o[3], d[3], tb, tv;
-		uint32_t ib = 0, iv = 0;
+		float o[3], d[3], tb = 0, tv = 0;
 		for (int a = 0; a < 3; a++) {
 			o[a] = -0.5f + 2.0f * frand();
 			d[a] = (0.1f + 0.8f * frand()) - o[a];
@@ -385,36 +497,26 @@ static void test_rays(const float *v, uint32_t n, const char *what)
 				d[a] = a == axis ? (r % 20 ? 1.0f : -1.0f) : 0.0f;
 			o[axis] = r % 20 ? -1.0f : 2.0f;
 		}
-		int hb = brute(v, n, o, d, &tb, &ib);
-		int hv = thaw_bvh_intersect(nodes, nn, v, n, o, d, INFINITY, &tv, &iv);
+		int hb = probe(&fb, o, d, THAW_TRACE_END_ICE, &tb);
+		int hv = probe(&ft, o, d, THAW_TRACE_END_ICE, &tv);
+		if (hb < 0 || hv < 0) {
+			probe_bad++;
+			continue;
+		}
 		hits += hb;
 		if (hb != hv) {
 			miss_match++;
 			continue;
 		}
-		if (!hb)
-			continue;
-		t_bad += !(fabs((double)tv - tb) <= RAY_T_TOL);
-		/* tmax is exclusive: nothing is nearer than the nearest hit. */
-		float tt;
-		uint32_t it;
-		tmax_bad += thaw_bvh_intersect(nodes, nn, v, n, o, d, tb, &tt, &it);
-		tmax_bad += !thaw_bvh_intersect(nodes, nn, v, n, o, d, nextafterf(tb, INFINITY), &tt,
-		                                &it) || tt != tb;
-		if (iv != ib) { /* a tie: the other triangle must give the same t */
-			float ti = 0.0f;
-			thaw_f3 of = thaw_f3_make(o[0], o[1], o[2]);
-			thaw_f3 df = thaw_f3_make(d[0], d[1], d[2]);
-			int ok = thaw_bvh_ray_tri(of, df, v, iv, INFINITY, &ti);
-			tri_bad += !(ok && ti == tb);
-		}
+		if (hb)
+			t_bad += !(fabs((double)tv - tb) <= RAY_T_TOL);
 	}
 	fprintf(stderr, "%s: %u of %d rays hit\n", what, hits, RAY_COUNT);
+	CHECK(probe_bad == 0);
 	CHECK(hits > RAY_COUNT / 10); /* the test means nothing if all miss */
 	CHECK(miss_match == 0);
 	CHECK(t_bad == 0);
-	CHECK(tri_bad == 0);
-	CHECK(tmax_bad == 0);
+	free(chain);
 	free(nodes);
 }
 
@@ -487,32 +589,42 @@ static void test_sphere_morton(void)
 	CHECK(h.x == 0.25f && h.y == 1.25f && h.z == 2.25f);
 }
 
-/* Exact cases of thaw_bvh_ray_sphere: in front, from inside, behind,
- * tangent, a direction that is not unit length, tmax exclusive. */
+/* Exact cases of the tracer's ray-sphere test: in front of the unit sphere,
+ * from inside it either way, behind it, tangent to it (grazing misses), a
+ * direction that is not unit length, a zero direction (refused); a 1 mm drop
+ * seen from 1 m, and a drop of radius 0 (misses). */
 static void test_ray_sphere(void)
 {
-	const float s[4] = {0, 0, 0, 1};
+	float s[4] = {0, 0, 0, 1};
+	const float lo[3] = {-1, -1, -1}, hi[3] = {1, 1, 1};
+	const int W = THAW_TRACE_END_WATER;
+	const float o[3] = {0, 0, -5}, d[3] = {0, 0, 1};
+	struct thaw_bvh_node *nodes = build_spheres(s, 1, lo, hi);
+	struct thaw_trace_frame f = sphere_frame(s, 1, nodes);
 	float t = -1;
-	thaw_f3 o = thaw_f3_make(0, 0, -5), d = thaw_f3_make(0, 0, 1);
-	CHECK(thaw_bvh_ray_sphere(o, d, s, 0, INFINITY, &t) && t == 4.0f);
-	CHECK(thaw_bvh_ray_sphere(o, thaw_f3_make(0, 0, 2), s, 0, INFINITY, &t) && t == 2.0f);
-	CHECK(!thaw_bvh_ray_sphere(o, d, s, 0, 4.0f, &t));
-	CHECK(thaw_bvh_ray_sphere(o, d, s, 0, nextafterf(4.0f, INFINITY), &t) && t == 4.0f);
-	CHECK(thaw_bvh_ray_sphere(thaw_f3_make(0, 0, 0), d, s, 0, INFINITY, &t) && t == 1.0f);
-	CHECK(thaw_bvh_ray_sphere(thaw_f3_make(0, 0, 0.5f), thaw_f3_make(0, 0, -1), s, 0, INFINITY,
-	                          &t) &&
-	      t == 1.5f);
-	CHECK(!thaw_bvh_ray_sphere(thaw_f3_make(0, 0, 5), d, s, 0, INFINITY, &t)); /* behind */
-	CHECK(thaw_bvh_ray_sphere(thaw_f3_make(1, 0, -5), d, s, 0, INFINITY, &t) && t == 5.0f);
-	CHECK(!thaw_bvh_ray_sphere(thaw_f3_make(1.001f, 0, -5), d, s, 0, INFINITY, &t));
-	CHECK(!thaw_bvh_ray_sphere(o, thaw_f3_make(0, 0, 0), s, 0, INFINITY, &t));
-	/* a 1 mm drop seen from 1 m: closest-approach form keeps the radius */
-	const float drop[4] = {0.3f, 0.2f, -1.0f, 0.001f};
-	thaw_f3 eye = thaw_f3_make(0, 0, 0);
-	thaw_f3 toward = thaw_f3_make(0.3f + 0.0009f, 0.2f, -1.0f);
-	CHECK(thaw_bvh_ray_sphere(eye, toward, drop, 0, INFINITY, &t));
-	toward.x = 0.3f + 0.0011f;
-	CHECK(!thaw_bvh_ray_sphere(eye, toward, drop, 0, INFINITY, &t));
+	CHECK(probe(&f, o, d, W, &t) == 1 && t == 4.0f);
+	CHECK(probe(&f, o, (float[3]){0, 0, 2}, W, &t) == 1 && t == 4.0f);
+	CHECK(probe(&f, (float[3]){0, 0, 0}, d, W, &t) == 1 && t == 1.0f);
+	CHECK(probe(&f, (float[3]){0, 0, 0.5f}, (float[3]){0, 0, -1}, W, &t) == 1 && t == 1.5f);
+	CHECK(probe(&f, (float[3]){0, 0, 5}, d, W, &t) == 0); /* behind */
+	CHECK(probe(&f, (float[3]){0.999f, 0, -5}, d, W, &t) == 1);
+	CHECK(probe(&f, (float[3]){1, 0, -5}, d, W, &t) == 0);
+	CHECK(probe(&f, (float[3]){1.001f, 0, -5}, d, W, &t) == 0);
+	CHECK(probe(&f, o, (float[3]){0, 0, 0}, W, &t) == -1);
+	free(nodes);
+	/* the closest-approach form keeps a 1 mm radius seen from 1 m */
+	const float drop[4] = {0.3f, 0.2f, -1.0f, 0.001f}, eye[3] = {0, 0, 0};
+	memcpy(s, drop, sizeof(s));
+	nodes = build_spheres(s, 1, lo, hi);
+	f = sphere_frame(s, 1, nodes);
+	CHECK(probe(&f, eye, (float[3]){0.3f + 0.0009f, 0.2f, -1.0f}, W, &t) == 1);
+	CHECK(probe(&f, eye, (float[3]){0.3f + 0.0011f, 0.2f, -1.0f}, W, &t) == 0);
+	free(nodes);
+	s[3] = 0.0f;
+	nodes = build_spheres(s, 1, lo, hi);
+	f = sphere_frame(s, 1, nodes);
+	CHECK(probe(&f, eye, (float[3]){0.3f, 0.2f, -1.0f}, W, &t) == 0);
+	free(nodes);
 }
 
 static void test_sphere_trees(void)
@@ -559,22 +671,6 @@ static void test_sphere_trees(void)
 	free(s);
 }
 
-static int brute_spheres(const float *s, uint32_t n, const float o[3], const float d[3],
-                         float *t, uint32_t *hit_i)
-{
-	float best = INFINITY, th;
-	int hit = 0;
-	thaw_f3 of = thaw_f3_make(o[0], o[1], o[2]), df = thaw_f3_make(d[0], d[1], d[2]);
-	for (uint32_t i = 0; i < n; i++)
-		if (thaw_bvh_ray_sphere(of, df, s, i, best, &th)) {
-			best = th;
-			*hit_i = i;
-			hit = 1;
-		}
-	*t = best;
-	return hit;
-}
-
 /* RAY_COUNT rays as in test_rays; one in five starts at a sphere's centre,
  * inside it (and often inside its neighbours), where the nearest hit is a
  * far side. */
@@ -582,12 +678,11 @@ static void test_sphere_rays(const float *s, uint32_t n, const char *what)
 {
 	float lo[3], hi[3];
 	sphere_bounds(s, n, lo, hi);
-	struct thaw_bvh_node *nodes = build_spheres(s, n, lo, hi);
-	uint32_t nn = thaw_bvh_node_count(n), hits = 0, miss_match = 0, t_bad = 0, id_bad = 0;
-	uint32_t tmax_bad = 0;
+	struct thaw_bvh_node *nodes = build_spheres(s, n, lo, hi), *chain = chain_nodes(n, lo, hi);
+	struct thaw_trace_frame ft = sphere_frame(s, n, nodes), fb = sphere_frame(s, n, chain);
+	uint32_t hits = 0, miss_match = 0, t_bad = 0, probe_bad = 0;
 	for (int r = 0; r < RAY_COUNT; r++) {
-		float o[3], d[3], tb, tv;
-		uint32_t ib = 0, iv = 0;
+		float o[3], d[3], tb = 0, tv = 0;
 		for (int a = 0; a < 3; a++) {
 			o[a] = -0.5f + 2.0f * frand();
 			d[a] = (0.1f + 0.8f * frand()) - o[a];
@@ -605,46 +700,38 @@ static void test_sphere_rays(const float *s, uint32_t n, const char *what)
 				d[a] = a == axis ? (r % 20 ? 1.0f : -1.0f) : 0.0f;
 			o[axis] = r % 20 ? -1.0f : 2.0f;
 		}
-		int hb = brute_spheres(s, n, o, d, &tb, &ib);
-		int hv = thaw_bvh_intersect_spheres(nodes, nn, s, n, o, d, INFINITY, &tv, &iv);
+		int hb = probe(&fb, o, d, THAW_TRACE_END_WATER, &tb);
+		int hv = probe(&ft, o, d, THAW_TRACE_END_WATER, &tv);
+		if (hb < 0 || hv < 0) {
+			probe_bad++;
+			continue;
+		}
 		hits += hb;
 		if (hb != hv) {
 			miss_match++;
 			continue;
 		}
-		if (!hb)
-			continue;
-		t_bad += !(fabs((double)tv - tb) <= RAY_T_TOL);
-		float tt;
-		uint32_t it;
-		tmax_bad += thaw_bvh_intersect_spheres(nodes, nn, s, n, o, d, tb, &tt, &it);
-		tmax_bad += !thaw_bvh_intersect_spheres(nodes, nn, s, n, o, d,
-		                                        nextafterf(tb, INFINITY), &tt, &it) ||
-		            tt != tb;
-		if (iv != ib) { /* a tie: the other sphere must give the same t */
-			float ti = 0.0f;
-			int ok = thaw_bvh_ray_sphere(thaw_f3_make(o[0], o[1], o[2]),
-			                             thaw_f3_make(d[0], d[1], d[2]), s, iv, INFINITY,
-			                             &ti);
-			id_bad += !(ok && ti == tb);
-		}
+		if (hb)
+			t_bad += !(fabs((double)tv - tb) <= RAY_T_TOL);
 	}
 	fprintf(stderr, "%s: %u of %d rays hit\n", what, hits, RAY_COUNT);
+	CHECK(probe_bad == 0);
 	CHECK(hits > RAY_COUNT / 10);
 	CHECK(miss_match == 0);
 	CHECK(t_bad == 0);
-	CHECK(id_bad == 0);
-	CHECK(tmax_bad == 0);
+	free(chain);
 	free(nodes);
 }
 
 int main(void)
 {
+	probe_init();
 	test_morton();
 	test_split_levels();
 	test_sort();
 	test_errors();
 	test_trees();
+	test_ray_tri();
 	float *v = make_soup(10000, 0.05f);
 	test_rays(v, 10000, "random soup");
 	free(v);

@@ -1,6 +1,7 @@
 /*
- * cl/shared/bvh.h — the per-element maths of the LBVH build (thesis 4.1) and
- * of ray traversal, written once for cl/bvh.cl and src/bvh/bvh_ref.c.
+ * cl/shared/bvh.h — the per-element maths of the LBVH build (thesis 4.1),
+ * written once for cl/bvh.cl and src/bvh/bvh_ref.c.  Rays are the tracers'
+ * business (shaders/trace.comp and its C twin src/trace/trace_ref.c).
  *
  * One build serves two kinds of primitive (enum-like THAW_BVH_PRIM_*): the
  * triangles of the ice mesh and the spheres of the water particles (thesis
@@ -39,9 +40,6 @@
 /* What the leaves are; a kernel argument, so one program builds both. */
 #define THAW_BVH_PRIM_TRI 0u    /* THAW_BVH_TRI_FLOATS per triangle */
 #define THAW_BVH_PRIM_SPHERE 1u /* THAW_BVH_SPHERE_FLOATS per sphere */
-/* Depth bound: a child's prefix δ is longer than its parent's and δ < 64
- * (30 code bits, then at most 32 position bits), so 64 entries suffice. */
-#define THAW_BVH_STACK_SIZE 64
 
 /* Radix sort (thesis 4.1.2): 4-bit digits, 8 passes cover 32 bits. */
 #define THAW_BVH_RADIX_BITS 4
@@ -50,14 +48,6 @@
 #define THAW_BVH_SORT_WG 64     /* work-items per sort work-group */
 #define THAW_BVH_SORT_ITEMS 64  /* consecutive keys per work-item */
 #define THAW_BVH_SORT_BLOCK (THAW_BVH_SORT_WG * THAW_BVH_SORT_ITEMS)
-
-/* Ray-box: far slab distance grows by 1 + 2*gamma(3) (Ize 2013) so rounding
- * in the slab test never culls a box whose triangle the ray does hit. */
-#define THAW_BVH_SLAB_PAD 1.0000004f
-/* Ray-triangle: reject when |det| <= eps * |e1| |e2| |dir|; below that the
- * determinant is at the level of its own rounding error (ray in the plane,
- * or a sliver triangle).  Relative, so it holds at any scene scale. */
-#define THAW_BVH_MT_EPS 1e-7f
 
 /* 32 bytes; std430 reads it as { vec3 bmin; int left; vec3 bmax; int right; }. */
 struct thaw_bvh_node {
@@ -363,97 +353,6 @@ THAW_KFN void thaw_bvh_single_node(THAW_GLOBAL struct thaw_bvh_node *nodes,
 	nodes[0].left = ~0;
 	nodes[0].right = ~0;
 	thaw_bvh_store_box(nodes, 0, lo, hi);
-}
-
-/*
- * Slab test: 1 and *tnear if the ray meets [lo, hi] within [0, tmax].
- * inv_dir may hold ±inf; a 0*inf NaN drops that axis (fminf/fmaxf ignore a
- * NaN), which only happens when the origin lies on the slab's plane.
- */
-THAW_KFN int thaw_bvh_ray_box(thaw_f3 org, thaw_f3 inv_dir, thaw_f3 lo, thaw_f3 hi, float tmax,
-                              float *tnear)
-{
-	thaw_f3 t0 = thaw_f3_make((lo.x - org.x) * inv_dir.x, (lo.y - org.y) * inv_dir.y,
-	                          (lo.z - org.z) * inv_dir.z);
-	thaw_f3 t1 = thaw_f3_make((hi.x - org.x) * inv_dir.x, (hi.y - org.y) * inv_dir.y,
-	                          (hi.z - org.z) * inv_dir.z);
-	float tn = fmaxf(fmaxf(fminf(t0.x, t1.x), fminf(t0.y, t1.y)),
-	                 fmaxf(fminf(t0.z, t1.z), 0.0f));
-	float tf = fminf(fminf(fmaxf(t0.x, t1.x), fmaxf(t0.y, t1.y)), fmaxf(t0.z, t1.z));
-	tf = fminf(tf * THAW_BVH_SLAB_PAD, tmax);
-	*tnear = tn;
-	return tn <= tf;
-}
-
-/*
- * Möller–Trumbore: 1 and *t if the ray hits triangle tri at 0 < t < tmax.
- * Edges and vertices count as inside (u, v >= 0, u + v <= 1), so a ray
- * through a shared edge hits at least one of its triangles.  No t epsilon:
- * callers offset secondary-ray origins themselves.
- */
-THAW_KFN int thaw_bvh_ray_tri(thaw_f3 org, thaw_f3 dir, const THAW_GLOBAL float *verts,
-                              thaw_u32 tri, float tmax, float *t)
-{
-	thaw_f3 v0 = thaw_bvh_vertex(verts, tri, 0);
-	thaw_f3 e1 = thaw_f3_sub(thaw_bvh_vertex(verts, tri, 1), v0);
-	thaw_f3 e2 = thaw_f3_sub(thaw_bvh_vertex(verts, tri, 2), v0);
-	thaw_f3 p = thaw_f3_cross(dir, e2);
-	float det = thaw_f3_dot(e1, p);
-	float scale = thaw_f3_dot(e1, e1) * thaw_f3_dot(e2, e2) * thaw_f3_dot(dir, dir);
-	if (det * det <= THAW_BVH_MT_EPS * THAW_BVH_MT_EPS * scale)
-		return 0;
-	float inv = 1.0f / det;
-	thaw_f3 s = thaw_f3_sub(org, v0);
-	float u = thaw_f3_dot(s, p) * inv;
-	if (!(u >= 0.0f && u <= 1.0f))
-		return 0;
-	thaw_f3 q = thaw_f3_cross(s, e1);
-	float v = thaw_f3_dot(dir, q) * inv;
-	if (!(v >= 0.0f && u + v <= 1.0f))
-		return 0;
-	float tt = thaw_f3_dot(e2, q) * inv;
-	if (!(tt > 0.0f && tt < tmax))
-		return 0;
-	*t = tt;
-	return 1;
-}
-
-/*
- * Ray-sphere: 1 and *t for the nearer of the ray's crossings of sphere i
- * with 0 < t < tmax (the far one when the origin is inside), else 0.  The
- * discriminant comes from the closest-approach point (Haines et al., Ray
- * Tracing Gems ch. 7), not from |o - c|^2 - r^2, which cancels away a
- * millimetre radius seen from a metre.  Tangent rays count as hits.  Like
- * thaw_bvh_ray_tri: t in units of |dir|, no self-intersection epsilon.
- */
-THAW_KFN int thaw_bvh_ray_sphere(thaw_f3 org, thaw_f3 dir, const THAW_GLOBAL float *spheres,
-                                 thaw_u32 i, float tmax, float *t)
-{
-	const THAW_GLOBAL float *s = spheres + (size_t)i * THAW_BVH_SPHERE_FLOATS;
-	thaw_f3 oc = thaw_f3_sub(org, thaw_f3_make(s[0], s[1], s[2]));
-	float a = thaw_f3_dot(dir, dir);
-	if (!(a > 0.0f))
-		return 0;
-	float tc = -thaw_f3_dot(oc, dir) / a;
-	thaw_f3 f = thaw_f3_add(oc, thaw_f3_scale(dir, tc));
-	float h2 = (s[3] * s[3] - thaw_f3_dot(f, f)) / a;
-	if (!(h2 >= 0.0f))
-		return 0;
-	float h = sqrtf(h2);
-	float tt = tc - h > 0.0f ? tc - h : tc + h;
-	if (!(tt > 0.0f && tt < tmax))
-		return 0;
-	*t = tt;
-	return 1;
-}
-
-/* Closest-hit leaf test for either kind. */
-THAW_KFN int thaw_bvh_ray_prim(thaw_f3 org, thaw_f3 dir, const THAW_GLOBAL float *prims,
-                               thaw_u32 kind, thaw_u32 i, float tmax, float *t)
-{
-	if (kind == THAW_BVH_PRIM_SPHERE)
-		return thaw_bvh_ray_sphere(org, dir, prims, i, tmax, t);
-	return thaw_bvh_ray_tri(org, dir, prims, i, tmax, t);
 }
 
 #endif

@@ -7,8 +7,6 @@
  *   uint32_t nn = thaw_bvh_node_count(tris);
  *   struct thaw_bvh_node *nodes = calloc(nn ? nn : 1, sizeof(*nodes));
  *   if (thaw_bvh_build_ref(verts, tris, bmin, bmax, nodes, &err)) ...
- *   float t; uint32_t tri;
- *   if (thaw_bvh_intersect(nodes, nn, verts, tris, org, dir, INFINITY, &t, &tri)) ...
  *
  *   // OpenCL path: vertices and nodes stay on the device, nothing is read back
  *   struct thaw_bvh_cl *bc = NULL;
@@ -19,8 +17,6 @@
  *
  *   // spheres: the same calls with _spheres, the same node layout and count
  *   thaw_bvh_build_spheres_ref(spheres, n, bmin, bmax, snodes, &err);
- *   thaw_bvh_intersect_spheres(snodes, thaw_bvh_node_count(n), spheres, n, org, dir,
- *                              INFINITY, &t, &sphere);
  *
  * verts is a soup: triangle i is floats [18 i, 18 i + 18), three vertices of
  * THAW_BVH_VERTEX_FLOATS (px py pz nx ny nz, m); only positions are read.
@@ -37,7 +33,8 @@
  * is node 0; n primitives give n-1 internal nodes; a child >= 0 is a node
  * index, a child < 0 is primitive ~child (leaves are not stored).  n = 1
  * gives one node with left = right = ~0; n = 0 gives none.  Both paths give
- * bit-identical nodes for the same input.
+ * bit-identical nodes for the same input.  Nothing here traces rays: the
+ * tracers walk the nodes themselves (thaw/trace.h).
  */
 #ifndef THAW_BVH_H
 #define THAW_BVH_H
@@ -110,24 +107,5 @@ enum thaw_status thaw_bvh_cl_sort(struct thaw_bvh_cl *bc, cl_mem keys, cl_mem va
 
 /** Release kernels and scratch; accepts NULL. */
 void thaw_bvh_cl_destroy(struct thaw_bvh_cl *bc);
-
-/**
- * Closest hit by traversal (tests and the C tracer): returns 1 and sets *t
- * (in units of |dir|) and *tri for the nearest triangle with 0 < t < tmax,
- * else 0.  dir need not be unit length.  Ties between triangles at exactly
- * the same t go to whichever the traversal meets first.
- */
-int thaw_bvh_intersect(const struct thaw_bvh_node *nodes, uint32_t node_count, const float *verts,
-                       uint32_t tri_count, const float org[3], const float dir[3], float tmax,
-                       float *t, uint32_t *tri);
-
-/**
- * Closest sphere hit by traversal: 1, *t and *sphere for the nearest
- * crossing of any sphere's surface with 0 < t < tmax (from inside a sphere,
- * its far side counts), else 0.  Each sphere is its own surface.
- */
-int thaw_bvh_intersect_spheres(const struct thaw_bvh_node *nodes, uint32_t node_count,
-                               const float *spheres, uint32_t n, const float org[3],
-                               const float dir[3], float tmax, float *t, uint32_t *sphere);
 
 #endif

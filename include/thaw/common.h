@@ -82,7 +82,6 @@ void thaw_error_format(const struct thaw_error *err, char *buf, size_t size);
 /* Logging: 0 = quiet (errors only), 1 = normal, 2 = verbose. */
 enum thaw_log_level { THAW_LOG_QUIET = 0, THAW_LOG_NORMAL = 1, THAW_LOG_VERBOSE = 2 };
 void thaw_log_set_level(enum thaw_log_level level);
-enum thaw_log_level thaw_log_get_level(void);
 /** Informational line to stderr when level >= THAW_LOG_NORMAL. */
 void thaw_log_info(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 /** Detail line to stderr when level >= THAW_LOG_VERBOSE. */

@@ -80,7 +80,6 @@ void thaw_error_print(const struct thaw_error *err, FILE *f)
 static enum thaw_log_level log_level = THAW_LOG_NORMAL;
 
 void thaw_log_set_level(enum thaw_log_level level) { log_level = level; }
-enum thaw_log_level thaw_log_get_level(void) { return log_level; }
 
 static void vlog(const char *prefix, const char *fmt, va_list ap)
 {

@@ -6,12 +6,17 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "thaw/image.h"
 #include "thaw/pipeline.h"
 #include "thaw/thermal.h"
 
+/* The lines go to memory; thaw_stats_close writes the file in one go with
+ * thaw_write_file_atomic (a temporary name, then renamed into place). */
 struct thaw_stats {
-	FILE *f;
-	char path[PATH_MAX], tmp[PATH_MAX];
+	FILE *f; /* open_memstream over buf */
+	char *buf;
+	size_t len;
+	char path[PATH_MAX];
 };
 
 enum thaw_status thaw_stats_open(struct thaw_stats **out, const char *dir, struct thaw_error *err)
@@ -20,13 +25,10 @@ enum thaw_status thaw_stats_open(struct thaw_stats **out, const char *dir, struc
 	if (!s)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
 	snprintf(s->path, sizeof(s->path), "%s/stats.jsonl", dir);
-	snprintf(s->tmp, sizeof(s->tmp), "%s/stats.jsonl.tmp", dir);
-	s->f = fopen(s->tmp, "w");
+	s->f = open_memstream(&s->buf, &s->len);
 	if (!s->f) {
-		enum thaw_status st = thaw_error_set(err, THAW_ERR_IO, s->tmp, 0, 0, NULL, "cannot create: %s",
-		                                     strerror(errno));
 		free(s);
-		return st;
+		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
 	}
 	*out = s;
 	return THAW_OK;
@@ -73,20 +75,20 @@ enum thaw_status thaw_stats_write(struct thaw_stats *s, const struct thaw_stats_
 	int bad = fprintf(s->f, "%s\n", json_object_to_json_string_ext(o, JSON_C_TO_STRING_PLAIN)) < 0;
 	json_object_put(o);
 	if (bad)
-		return thaw_error_set(err, THAW_ERR_WRITE, s->tmp, 0, 0, NULL, "write failed: %s", strerror(errno));
+		return thaw_error_set(err, THAW_ERR_WRITE, s->path, 0, 0, NULL, "write failed: %s",
+		                      strerror(errno));
 	return THAW_OK;
 }
 
 enum thaw_status thaw_stats_close(struct thaw_stats *s, struct thaw_error *err)
 {
-	int bad = fflush(s->f) != 0 || ferror(s->f);
-	bad |= fclose(s->f) != 0;
-	s->f = NULL;
-	enum thaw_status st = THAW_OK;
-	if (bad || rename(s->tmp, s->path) != 0) {
-		st = thaw_error_set(err, THAW_ERR_WRITE, s->path, 0, 0, NULL, "cannot write: %s", strerror(errno));
-		remove(s->tmp);
-	}
+	int bad = ferror(s->f);
+	bad |= fclose(s->f) != 0; /* sets buf and len */
+	enum thaw_status st =
+		bad ? thaw_error_set(err, THAW_ERR_WRITE, s->path, 0, 0, NULL, "cannot write: %s",
+		                     strerror(errno))
+		    : thaw_write_file_atomic(s->path, s->buf, s->len, err);
+	free(s->buf);
 	free(s);
 	return st;
 }
@@ -95,8 +97,7 @@ void thaw_stats_abort(struct thaw_stats *s)
 {
 	if (!s)
 		return;
-	if (s->f)
-		fclose(s->f);
-	remove(s->tmp);
+	fclose(s->f);
+	free(s->buf);
 	free(s);
 }

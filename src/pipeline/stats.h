@@ -5,8 +5,9 @@
  *    "sph_substeps":1000,"sph_time_s":0.02,"sph_ms":850.5,"water_coasted":3,
  *    "ran":["thermal.air","thermal.photons","water","surface","bvh","trace"],
  *    "ms":{"thermal":1.2,"surface":3.4,...}}
- * Written to stats.jsonl.tmp and renamed into place by thaw_stats_close, so
- * a failed run leaves no half-written stats.jsonl.
+ * Kept in memory and written by thaw_stats_close with thaw_write_file_atomic
+ * (stats.jsonl.tmp, renamed into place), so a failed run leaves no stats.jsonl
+ * at all and no half-written one.
  */
 #ifndef THAW_STATS_H
 #define THAW_STATS_H
@@ -39,7 +40,7 @@ enum thaw_status thaw_stats_write(struct thaw_stats *s, const struct thaw_stats_
                                   struct thaw_error *err);
 /** Flush, close and rename into place; frees s. */
 enum thaw_status thaw_stats_close(struct thaw_stats *s, struct thaw_error *err);
-/** Drop the temporary file (on failure); frees s; accepts NULL. */
+/** Drop what was written (on failure); frees s; accepts NULL. */
 void thaw_stats_abort(struct thaw_stats *s);
 
 #endif

@@ -8,7 +8,7 @@ thermal_cl_src = custom_target('thermal_cl_src',
             '-I', meson.project_source_root() / 'cl', '@INPUT@', '@OUTPUT@'])
 thaw_thermal_lib = static_library('thaw_thermal',
   ['thermal.c', 'thermal_stencil.c', 'thermal_photon.c', 'thermal_ref.c', 'thermal_cl.c',
-   'thermal_cl_step.c', 'thermal_validate.c', 'thermal_bench.c', thermal_cl_src],
+   'thermal_cl_step.c', thermal_cl_src],
   include_directories: thaw_inc, dependencies: [thaw_common_dep, thaw_clctx_dep, thaw_voxel_dep, m_dep])
 thaw_thermal_dep = declare_dependency(link_with: thaw_thermal_lib, include_directories: thaw_inc,
   dependencies: [thaw_common_dep, thaw_clctx_dep, thaw_voxel_dep, m_dep])
@@ -20,12 +20,24 @@ thaw_tests += [
   ['reference_thermal', files('../../tests/test_reference_thermal.c'), 'unit',
    [thaw_thermal_dep], []],
 ]
+# Not part of the stage: the validation set-ups (closed-form slabs, blocks and
+# ablation runs, thermal_validate.c) and `thaw bench thermal` (thermal_bench.c)
+# are libraries of their own, linked only by the validation tests, the bench
+# executable and the CLI.
+thaw_thermal_validate_lib = static_library('thaw_thermal_validate', 'thermal_validate.c',
+  include_directories: thaw_inc, dependencies: [thaw_thermal_dep])
+thaw_thermal_validate_dep = declare_dependency(link_with: thaw_thermal_validate_lib,
+  include_directories: thaw_inc, dependencies: [thaw_thermal_dep])
+thaw_thermal_bench_lib = static_library('thaw_thermal_bench', 'thermal_bench.c',
+  include_directories: thaw_inc, dependencies: [thaw_thermal_validate_dep])
+thaw_thermal_bench_dep = declare_dependency(link_with: thaw_thermal_bench_lib,
+  include_directories: thaw_inc, dependencies: [thaw_thermal_validate_dep])
 # Physics against closed forms (docs/validation.md).
 foreach v : ['conduction', 'air', 'ablation', 'energy', 'extremes']
   thaw_tests += [['validation_' + v, files('../../tests/test_validation_' + v + '.c'),
-                  'validation', [thaw_thermal_dep], []]]
+                  'validation', [thaw_thermal_validate_dep], []]]
 endforeach
 # `thaw bench thermal` without the CLI: `meson test --benchmark thermal_bench`.
 thermal_bench = executable('thermal_bench', 'thermal_bench_main.c',
-  include_directories: thaw_inc, dependencies: [thaw_thermal_dep], build_by_default: false)
+  include_directories: thaw_inc, dependencies: [thaw_thermal_bench_dep], build_by_default: false)
 benchmark('thermal_bench', thermal_bench, args: ['--quick'], timeout: 1800)

@@ -18,6 +18,11 @@ thaw_tests += [
 ]
 thaw_tests += [['reference_trace', files('../../tests/test_reference_trace.c'), 'unit',
   [thaw_trace_dep, trace_fixture_dep], []]]
+# The bvh stage's unit test: trees built by thaw_bvh_build*_ref, hits found by
+# the C tracer's own walk (thaw_trace_ref_ray) against a walk that visits
+# every primitive.
+thaw_tests += [['bvh_unit', files('../../tests/test_bvh.c'), 'unit',
+  [thaw_bvh_dep, thaw_trace_dep, trace_fixture_dep], []]]
 trace_bench_exe = executable('bench_trace', files('../../tests/test_trace_gl.c'),
   include_directories: [thaw_inc, include_directories('../../tests')],
   dependencies: [thaw_trace_dep, trace_fixture_dep], build_by_default: false)

@@ -17,9 +17,9 @@
 #define THAW_TRACE_SPECULAR  0.25f /* Blinn-Phong strength, relative to the light colour */
 #define THAW_TRACE_SHININESS 48.0f /* Blinn-Phong exponent */
 #define THAW_TRACE_EPS	     1e-4f /* m: ray origins step off surfaces by this */
-/* Water (docs/trace.md).  The index is the default of a render.ior_water
- * the scene format does not have yet.  Alpha (Eq. 4.7) and tint (the rgb
- * albedo of the local term) are fixed looks: nearly clear, faintly blue. */
+/* Water (docs/trace.md).  Its index is the scene's render.ior_water; alpha
+ * (Eq. 4.7) and tint (the rgb albedo of the local term) are fixed looks:
+ * nearly clear, faintly blue. */
 #define THAW_TRACE_WATER_ALPHA 0.1f
 #define THAW_TRACE_WATER_TINT  0.85f, 0.93f, 1.0f
 

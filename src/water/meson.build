@@ -7,7 +7,7 @@ water_cl_src = custom_target('water_cl_src',
   command: [python, embed_py, '--name', 'thaw_water_cl_source',
             '-I', meson.project_source_root() / 'cl', '@INPUT@', '@OUTPUT@'])
 thaw_water_lib = static_library('thaw_water',
-  ['water.c', 'water_ref.c', 'water_cl.c', 'water_bench.c', water_cl_src],
+  ['water.c', 'water_ref.c', 'water_cl.c', water_cl_src],
   include_directories: thaw_inc,
   dependencies: [thaw_common_dep, thaw_clctx_dep, thaw_voxel_dep, thaw_thermal_dep, m_dep])
 thaw_water_dep = declare_dependency(link_with: thaw_water_lib, include_directories: thaw_inc,
@@ -33,8 +33,13 @@ thaw_tests += [
   # Pressure, viscosity, Eq. 3.14 and the floor by hand; viscosity's size by a decaying vortex.
   ['reference_water', files('../../tests/test_reference_water.c'), 'unit', [thaw_water_dep], []],
 ]
-# SPH step and neighbour-search time against particle count, C twin and CL
-# (`thaw bench water` once the CLI has it): meson test --benchmark water_bench
+# SPH step and neighbour-search time against particle count, C twin and CL:
+# `thaw bench water`, or meson test --benchmark water_bench.  Not part of the
+# stage: a library of its own, linked only by the bench executable and the CLI.
+thaw_water_bench_lib = static_library('thaw_water_bench', 'water_bench.c',
+  include_directories: thaw_inc, dependencies: [thaw_water_dep])
+thaw_water_bench_dep = declare_dependency(link_with: thaw_water_bench_lib,
+  include_directories: thaw_inc, dependencies: [thaw_water_dep])
 water_bench = executable('water_bench', 'water_bench_main.c',
-  include_directories: thaw_inc, dependencies: [thaw_water_dep], build_by_default: false)
+  include_directories: thaw_inc, dependencies: [thaw_water_bench_dep], build_by_default: false)
 benchmark('water_bench', water_bench, timeout: 3600)
