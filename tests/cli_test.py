@@ -141,6 +141,54 @@ def main():
                       r['sph_ms'] > 0 and r['water_coasted'] >= 0 and 'water' in r['ran'],
                       'water stats of a frame: %r' % r)
 
+    # What run refuses, check refuses first, with the same line, and run
+    # writes nothing: the four cases of issue 11.
+    with tempfile.TemporaryDirectory() as tmp:
+        cube = os.path.join(SRC, 'scenes', 'cube.json')
+        out = os.path.join(tmp, 'out')
+
+        def alike(what, scene, *sets, env=None):
+            args = [a for s in sets for a in ('--set', s)]
+            rc_c, _, err_c = run('check', scene, *args, env=env)
+            rc_r, _, err_r = run('run', scene, '-q', '-o', out, '--device', 'ref',
+                                 '--tracer', 'ref', *args, env=env)
+            check(rc_c == 2, '%s: check exits 2 (got %d)' % (what, rc_c))
+            check(rc_r == rc_c and err_r == err_c,
+                  '%s: run as check: %r, %r' % (what, err_c, err_r))
+            check(not os.path.exists(out), '%s: run made the output folder' % what)
+            return one_line_error(err_c, what)
+
+        line = alike('max_depth 20', cube, 'render.max_depth=20')
+        check(line.startswith(cube + ': render.max_depth: '), 'max_depth names the key: %r' % line)
+        line = alike('resolution 512', cube, 'ice[0].resolution=512')
+        check(line.startswith(cube + ': ice[0].resolution: '),
+              'the lattice names the key: %r' % line)
+        line = alike('dt past the limit', cube, 'thermal.substep=refuse')
+        check(line.startswith(cube + ': simulation.dt: '), 'the dt names the key: %r' % line)
+        line = alike('memory', cube, env={'THAW_MEMORY_AVAILABLE': '1000000'})
+        check(line.startswith(cube + ': ice[0].resolution: '), 'memory names the key: %r' % line)
+
+        # Broken models: check opens them as run does.
+        models = {
+            'empty.obj': '',
+            'truncated.obj': 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3',
+            'nan.obj': 'v nan 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n',
+            'bad_index.obj':
+                'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 9\nf 2 3 4\n',
+            'flat.obj': 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n',
+        }
+        for name, text in models.items():
+            write(tmp, name, text)
+        with open(os.path.join(tmp, 'random.ply'), 'wb') as f:
+            f.write(bytes((i * 7919 + 13) % 251 for i in range(4096)))
+        with open('/etc/passwd') as f:
+            write(tmp, 'passwd.obj', f.read())
+        for name in list(models) + ['random.ply', 'passwd.obj', '/etc/passwd']:
+            scene = write(tmp, 'm.json', '{ "version": 1, "ice": [ { "model": "%s" } ] }' % name)
+            line = alike('model %s' % name, scene)
+            check(line.startswith(scene + ': ice[0].model: '),
+                  'model %s names the key: %r' % (name, line))
+
     # Several ice bodies share one lattice: the three 2 cm cubes of
     # scenes/cubes.json at h = 1 mm hold 3 x 20^3 particles (the one turned by
     # 30 degrees within 1 %, as its faces cross the rows obliquely).

@@ -21,7 +21,7 @@ endforeach
 
 # Honest skips: with no OpenCL platform every test with a CL half exits 77
 # (a failure under skip_is_failure), never 0 with the half dropped.
-skip_checked = ['thermal_cl', 'water_cl', 'surface_cl', 'bvh_cl', 'validation_conduction',
+skip_checked = ['scan_cl', 'thermal_cl', 'water_cl', 'surface_cl', 'bvh_cl', 'validation_conduction',
   'validation_air', 'validation_ablation', 'validation_energy', 'validation_extremes',
   'validation_water_conservation']
 skip_exes = []
@@ -41,3 +41,14 @@ test('mutation_ci', python,
   args: [meson.project_source_root() / 'tools/mutate/mutate.py', '--subset', 'ci'],
   suite: 'mutation', env: test_env, timeout: 3000, workdir: meson.project_build_root(),
   priority: 100)
+
+# The command line: exit codes, one-line errors naming file and key path,
+# outputs written whole or not at all, and check refusing what run refuses.
+test('cli', python, args: [files('cli_test.py'), thaw_exe.full_path()],
+  depends: thaw_exe, suite: 'unit', env: test_env, timeout: 600,
+  workdir: meson.project_build_root())
+# Every scene key just outside its range, and at both ends of it: check and
+# run refuse alike, and run writes nothing.
+test('scene_limits', python, args: [files('scene_limits_test.py'), thaw_exe.full_path()],
+  depends: thaw_exe, suite: 'unit', env: test_env, timeout: 600,
+  workdir: meson.project_build_root())

@@ -627,8 +627,9 @@ static void test_bad_files(const char *root)
 	}
 }
 
-/* docs/scene-format.md names every key of the table, and its example
- * scene loads (as if it sat in scenes/). */
+/* docs/scene-format.md names every key of the table, with the table's
+ * default and range for every number, and its example scene loads (as if
+ * it sat in scenes/). */
 static void test_docs(const char *root)
 {
 	char path[1300];
@@ -638,11 +639,31 @@ static void test_docs(const char *root)
 	if (!doc)
 		return;
 	for (int i = 0; i < scene_key_count; i++) {
+		const struct scene_key *k = &scene_keys[i];
 		char key[128], quoted[140];
-		scene_key_doc_path(&scene_keys[i], key, sizeof(key));
+		scene_key_doc_path(k, key, sizeof(key));
 		snprintf(quoted, sizeof(quoted), "| `%s` |", key);
-		if (!strstr(doc, quoted)) {
+		const char *row = strstr(doc, quoted);
+		if (!row) {
 			fprintf(stderr, "docs/scene-format.md has no row for `%s`\n", key);
+			thaw_test_failures++;
+			continue;
+		}
+		if (k->type == KT_BOOL || k->type == KT_ENUM || k->type == KT_STRING ||
+		    k->type == KT_PATH)
+			continue;
+		/* A number's row: | key | type | unit | default | range | meaning | */
+		char want[200], def[64];
+		if (k->flags & KF_REQUIRED)
+			snprintf(def, sizeof(def), "required");
+		else
+			scene_key_format(k, NULL, def, sizeof(def));
+		snprintf(want, sizeof(want), " | %s | [%.10g, %.10g] | ", def, k->min, k->max);
+		const char *eol = strchr(row, '\n');
+		const char *at = strstr(row, want);
+		if (!at || (eol && at > eol)) {
+			fprintf(stderr, "docs/scene-format.md: `%s` wants default and range '%s'\n", key,
+			        want);
 			thaw_test_failures++;
 		}
 	}

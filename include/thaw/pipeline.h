@@ -17,6 +17,7 @@
 #define THAW_PIPELINE_H
 
 #include "thaw/common.h"
+#include "thaw/import.h"
 #include "thaw/scene.h"
 
 enum thaw_device { THAW_DEVICE_CL = 0, THAW_DEVICE_REF };
@@ -61,6 +62,40 @@ struct thaw_run_report {
 	                               * (to GL) or "host" (C tracer) */
 	char voxel_method[32];
 };
+
+/* What thaw_run_check finds a run of the scene would build and hold. */
+struct thaw_run_estimate {
+	int ice_count;
+	struct thaw_mesh_report meshes[THAW_SCENE_MAX_ICE]; /* each body as imported */
+	int32_t dims[3];          /* the lattice, cells (bodies merged) */
+	float h;                  /* voxel edge, m */
+	uint32_t particles;       /* ice particles */
+	char voxel_method[32];
+	uint32_t water_capacity;  /* water particle slots; 0 with water off */
+	uint64_t lattice_bytes;   /* voxelizing and the ice arrays */
+	uint64_t image_bytes;     /* the frame and the tracer's copy of it */
+	uint64_t water_bytes;     /* the water stage's slots and grid, the spheres */
+	uint64_t total_bytes;
+	uint64_t available_bytes; /* the machine's free memory; 0 = unknown */
+};
+
+/**
+ * Everything thaw_run refuses before it writes or allocates a frame, with
+ * the very functions thaw_run runs: import every model (assimp, topology),
+ * the lattice each resolution makes of it and whether any cell is inside,
+ * the thermal plan (a dt past the stability limit), the water stage's
+ * settings, the tracers' checks, the output folder, and an estimate of the
+ * memory (lattice, image, water budget) against the machine's available
+ * memory (MemAvailable; THAW_MEMORY_AVAILABLE, in bytes, overrides it).
+ * thaw check calls it; thaw_run calls it first.  est may be NULL.  Errors
+ * name the scene file and the key: THAW_ERR_MODEL, THAW_ERR_IO,
+ * THAW_ERR_RANGE (a memory estimate above what is available too).
+ */
+enum thaw_status thaw_run_check(const struct thaw_scene *scene, struct thaw_run_estimate *est,
+                                struct thaw_error *err);
+
+/** Print the estimate: bodies, lattice, memory ("# " comment lines). */
+void thaw_run_estimate_print(const struct thaw_run_estimate *est, FILE *f);
 
 /** Run the scene: writes <output.dir>/<prefix>NNNN.png per frame and
  *  stats.jsonl, and fills report (may be NULL) with the per-stage times;

@@ -51,6 +51,9 @@
 #define THAW_WATER_CONDUCTIVITY 0.56f      /* W/(m K), water at 0 °C */
 #define THAW_WATER_HEAT_CAPACITY 4186.0f   /* J/(kg K) */
 #define THAW_STABILITY_FRACTION 0.5f       /* default share of the limit */
+/* The largest material values the params take (thermal.scene keys too). */
+#define THAW_CONDUCTIVITY_MAX 1e4f         /* W/(m K), ice and water */
+#define THAW_WATER_HEAT_CAPACITY_MAX 1e6f  /* J/(kg K) */
 
 enum thaw_conduction {
 	THAW_CONDUCTION_SPH = 0, /* consistent SPH (Cleary & Monaghan 1999), default */
@@ -135,6 +138,16 @@ struct thaw_thermal_totals {
 enum thaw_status thaw_thermal_dt_limit(const struct thaw_ice *ice,
                                        const struct thaw_thermal_params *p, double *limit,
                                        struct thaw_error *err);
+
+/**
+ * Everything a step call would refuse in p for this ice, without stepping:
+ * the same checks (params, sources, material) and the same stability plan,
+ * so THAW_ERR_RANGE for a dt past the limit under THAW_SUBSTEP_REFUSE, or
+ * one that would need more substeps than a step takes.  THAW_ERR_NOMEM.
+ */
+enum thaw_status thaw_thermal_params_check(const struct thaw_ice *ice,
+                                           const struct thaw_thermal_params *p,
+                                           struct thaw_error *err);
 
 /**
  * C twin: advance `steps` (>= 0) steps in place on ice's arrays and update

@@ -44,6 +44,14 @@
 
 /* Deepest render.max_depth accepted (the ray stack has one slot per level). */
 #define THAW_TRACE_MAX_DEPTH 16
+/* The rest of what the tracers accept of a scene (its render.* and
+ * camera.fov_deg keys take the same limits): image sides in pixels, the
+ * refractive indices, the vertical field of view in degrees. */
+#define THAW_TRACE_MAX_SIDE 16384
+#define THAW_TRACE_IOR_MIN 1.0f
+#define THAW_TRACE_IOR_MAX 3.0f
+#define THAW_TRACE_FOV_MIN 1.0f
+#define THAW_TRACE_FOV_MAX 179.0f
 /* Node-index stack of the BVH walk: deeper trees lose their deepest nodes. */
 #define THAW_TRACE_BVH_STACK	     64
 #define THAW_TRACE_FLOATS_PER_TRI    18
@@ -90,6 +98,11 @@ enum thaw_status thaw_trace_gl_render(struct thaw_trace_gl *t, const struct thaw
 				      uint8_t *rgb, struct thaw_error *err);
 /** Accepts NULL. */
 void thaw_trace_gl_destroy(struct thaw_trace_gl *t);
+
+/** What both tracers refuse in a scene before they draw (THAW_ERR_RANGE
+ *  naming the file and the render.* or camera.* key), checked without a
+ *  frame or a GL context: the same check their render calls run. */
+enum thaw_status thaw_trace_scene_check(const struct thaw_scene *scene, struct thaw_error *err);
 
 /** C twin: the same image as thaw_trace_gl_render within the tolerance in
  *  docs/trace.md, from f->verts_host, f->nodes_host and, with water,

@@ -51,9 +51,13 @@ struct thaw_ice {
 };
 
 
+/* The desc's defaults (the scene's ice[].resolution and ice[].temperature). */
+#define THAW_VOXEL_RESOLUTION 32
+#define THAW_VOXEL_TEMPERATURE 263.15f /* K: -10 °C */
+
 struct thaw_voxel_desc {
-	int resolution;           /* voxels along the longest side; 0 = 32 */
-	float temperature;        /* initial K; 0 = 263.15 */
+	int resolution;           /* voxels along the longest side; 0 = THAW_VOXEL_RESOLUTION */
+	float temperature;        /* initial K; 0 = THAW_VOXEL_TEMPERATURE */
 	enum thaw_voxel_method method;
 	float h;                  /* voxel edge, m; 0 = longest side / resolution */
 	int snap;                 /* 1: origin on integer multiples of h (world), so
@@ -63,6 +67,11 @@ struct thaw_voxel_desc {
 /* The lattice always keeps this many empty cells beyond the mesh's bounding
  * box on every side (room for the marching-cubes stage). */
 #define THAW_VOXEL_MARGIN 2
+
+/* The largest lattice thaw_voxelize and thaw_ice_merge build: cells a side,
+ * cells in all. */
+#define THAW_VOXEL_MAX_DIM 4096
+#define THAW_VOXEL_MAX_CELLS (1u << 27)
 
 /* Material of ice (SI), as thaw_voxelize sets it. */
 #define THAW_ICE_DENSITY 917.0f          /* kg/m^3 */
@@ -86,6 +95,20 @@ struct thaw_voxel_desc {
  */
 enum thaw_status thaw_voxelize(const struct thaw_mesh *mesh, const struct thaw_voxel_desc *desc,
                                struct thaw_ice **out, struct thaw_error *err);
+
+struct thaw_mesh_report; /* thaw/import.h */
+
+/**
+ * The lattice thaw_voxelize(mesh, desc) would build, without building it:
+ * dims (cells), origin (m, may be NULL) and *h (m, may be NULL), from r =
+ * thaw_mesh_analyze(mesh).  The same function thaw_voxelize runs, so its
+ * THAW_ERR_RANGE (a bad resolution or h; key "resolution" or "h"), for a
+ * lattice above THAW_VOXEL_MAX_DIM a side or THAW_VOXEL_MAX_CELLS, and its
+ * THAW_ERR_MODEL for a mesh that is a single point, are the same too.
+ */
+enum thaw_status thaw_voxel_lattice(const struct thaw_mesh_report *r,
+                                    const struct thaw_voxel_desc *desc, int32_t dims[3],
+                                    float origin[3], float *h, struct thaw_error *err);
 
 /**
  * Merge n bodies voxelized with the same h and desc.snap = 1 into one

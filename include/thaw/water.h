@@ -51,6 +51,18 @@
 /* Flag beside those of shared/water.h: spend no time coasting isolated
  * drops (docs/water.md).  Only the host reads it; no kernel does. */
 #define THAW_WATER_NO_COAST 8
+/* Host-only flag too: no physical viscosity (viscosity 0 means the
+ * default; with this flag viscosity must be 0 and stays 0).  The
+ * artificial viscosity (alpha) still applies. */
+#define THAW_WATER_NO_VISCOSITY 16
+
+/* Defaults of the params below (the scene's water keys take them too). */
+#define THAW_WATER_FLOW_SPEED 0.05f  /* m/s */
+#define THAW_WATER_LAUNCH_SPEED 0.1f /* m/s */
+#define THAW_WATER_MAX_SUBSTEPS 1000 /* per call */
+/* SPH substeps a frame of thaw_run shares among its calls by default (the
+ * scene's water.max_substeps; thaw_water_substeps_per_call splits it). */
+#define THAW_WATER_FRAME_SUBSTEPS 1000
 
 /* SPH substeps each of `calls` calls may run to spend a budget of
  * `per_frame` over them: rounded down, and at least one a call, so a frame
@@ -72,7 +84,8 @@ struct thaw_water_params {
 	float sound_speed;     /* m/s, Tait's c, > 0; 0 = 10 sqrt(2 g H), H the ice top
 				  above the floor, or the domain height without ice
 				  (density varies ~1 %) */
-	float viscosity;       /* m^2/s, physical kinematic, >= 0; 0 = 1.79e-6 */
+	float viscosity;       /* m^2/s, physical kinematic, [0, 1]; 0 = 1.79e-6, or none
+				  with THAW_WATER_NO_VISCOSITY */
 	float alpha;	       /* artificial viscosity, adds alpha c R / 20 to it, [0, 1];
 				  0 = 0.04 */
 	float k_water;	       /* Eq. 3.14 water-water, m^2/s^2, >= 0; 0 = sigma /
@@ -81,9 +94,9 @@ struct thaw_water_params {
 	float k_ice;	       /* Eq. 3.14 water-ice, m^2/s^2; 0 = 2 k_water (water
 				  wets ice: adhesion ~ sigma (1 + cos 0)) */
 	float cfl;	       /* (0, 1]; 0 = 0.4 (dt <= cfl (R/2) / (c + v_cap)) */
-	float flow_speed;      /* m/s, how fast virtual water runs over ice, > 0;
+	float flow_speed;      /* m/s, how fast virtual water runs over ice, [1e-6, 100];
 				  0 = 0.05: offers 1 - exp(-flow_speed dt / h) per call */
-	float launch_speed;    /* m/s, new particles, >= 0; 0 = 0.1 */
+	float launch_speed;    /* m/s, new particles, [0, 100]; 0 = 0.1 */
 	float rest_speed;      /* m/s below which a particle on ice rests, > 0; 0 = 0.05 */
 	float gravity;	       /* m/s^2 along -y, >= 0; 0 = 9.81 */
 	float bounds_min[3];   /* m, the walls: floor is bounds_min[1].  Both zero =
@@ -99,7 +112,8 @@ struct thaw_water_params {
 				  THAW_WATER_NO_COAST */
 	int flags;	       /* THAW_WATER_NO_TENSION, THAW_WATER_NO_TRANSFER,
 				  THAW_WATER_SLIP_FLOOR (default: the floor is no-slip
-				  for the physical viscosity; other walls free-slip) */
+				  for the physical viscosity; other walls free-slip),
+				  THAW_WATER_NO_COAST, THAW_WATER_NO_VISCOSITY */
 };
 
 /*
@@ -150,6 +164,17 @@ struct thaw_water_budget {
 	double particles;     /* sum of particle volumes */
 	double total;
 };
+
+/**
+ * What thaw_water_create(ice, p) would refuse, without allocating: the same
+ * resolve and grid checks.  With resolved non-NULL it gets p as resolved (no
+ * zero left: capacity, bounds), with bytes non-NULL the host memory
+ * thaw_water_create would allocate.  THAW_ERR_RANGE as thaw_water_create.
+ */
+enum thaw_status thaw_water_params_check(const struct thaw_ice *ice,
+					 const struct thaw_water_params *p,
+					 struct thaw_water_params *resolved, uint64_t *bytes,
+					 struct thaw_error *err);
 
 /**
  * Resolve p (NULL = all defaults) against ice (may be NULL: SPH only, then

@@ -3,7 +3,7 @@
  *
  *   thaw run [SCENE] [-o DIR] [--frames N] [--set key=value]... [--device cl|ref]
  *            [--tracer auto|gl|ref] [-q|-v]
- *   thaw check SCENE [--set key=value]...
+ *   thaw check SCENE [--set key=value]...   (refuses what run refuses, writes nothing)
  *   thaw bench thermal|water [options]
  *   thaw --help | --version
  *
@@ -22,7 +22,8 @@
 
 static const char usage[] =
 	"usage: thaw run [SCENE] [options]     simulate and render a scene (default: built-in cube)\n"
-	"       thaw check SCENE [--set k=v]   validate a scene and print every resolved parameter\n"
+	"       thaw check SCENE [--set k=v]   validate a scene as run would (models, lattice, memory)\n"
+	"                                      and print every resolved parameter\n"
 	"       thaw bench thermal [--quick] [--max N] [--no-cl] [--cube]\n"
 	"                                      thermal step time vs particle count, error vs resolution\n"
 	"                                      and time step, C and OpenCL paths\n"
@@ -173,7 +174,15 @@ int main(int argc, char **argv)
 		return report(&err);
 	}
 	if (is_check) {
+		/* What run would refuse, by the functions run calls, before
+		 * anything is printed. */
+		struct thaw_run_estimate est;
+		if ((st = thaw_run_check(scene, &est, &err))) {
+			thaw_scene_free(scene);
+			return report(&err);
+		}
 		thaw_scene_print(scene, stdout);
+		thaw_run_estimate_print(&est, stdout);
 		thaw_scene_free(scene);
 		return 0;
 	}

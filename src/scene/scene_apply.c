@@ -48,6 +48,9 @@ enum thaw_status scene_fail(const struct scene_ctx *c, enum thaw_status code, co
 	return thaw_error_set(c->err, code, c->name, line, col, path, "%s", msg);
 }
 
+/* °C: far below what a float in K resolves near 273 K (3e-5 K). */
+#define CELSIUS_SLACK 1e-9
+
 static const char *type_name(struct json_object *v)
 {
 	switch (json_object_get_type(v)) {
@@ -86,7 +89,10 @@ static enum thaw_status get_number(const struct scene_ctx *c, const struct scene
 		return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE,
 		                  "unsupported scene format version %.10g (this thaw reads version %d)",
 		                  x, THAW_SCENE_VERSION);
-	if (x < k->min || x > k->max)
+	/* A °C row's bounds are its K row's less 273.15, rounded: the
+	 * documented bound itself may fall a few ulps outside them. */
+	double slack = k->type == KT_CELSIUS ? CELSIUS_SLACK : 0.0;
+	if (x < k->min - slack || x > k->max + slack)
 		return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE,
 		                  "must be in [%.10g, %.10g]%s%s, got %.10g", k->min, k->max,
 		                  *k->unit ? " " : "", k->unit, x);

@@ -1,13 +1,25 @@
 /*
  * The key table of scene format v1: every key's type, SI unit, default,
  * range and meaning, once.  docs/scene-format.md lists the same rows (the
- * scene_unit test checks that it names every one).
+ * scene_unit test checks that it names every one, with its default and
+ * range).
+ *
+ * A stage that has a default or a limit of its own states it in its public
+ * header, and the row takes it from there: a scene that loads is one the
+ * stages take.  What no key range can say (the lattice a resolution makes of
+ * a mesh, a time step against the stability limit of that lattice, memory)
+ * thaw_run_check works out with the stages' own functions.
  */
 #include "scene_keys.h"
 
 #include <ctype.h>
 #include <stdio.h>
 #include <string.h>
+
+#include "thaw/thermal.h"
+#include "thaw/trace.h"
+#include "thaw/voxel.h"
+#include "thaw/water.h"
 
 #define AT(type, field) .offset = offsetof(struct type, field), .size = sizeof(((struct type *)0)->field)
 #define D(...) .def = {__VA_ARGS__}
@@ -17,10 +29,23 @@
 /* 0 °C in K, for the °C spellings' defaults and ranges. */
 #define C0 THAW_KELVIN_0C
 
-static const char *const ice_shapes[] = {"model", "box", "sphere", NULL};
-static const char *const source_shapes[] = {"rectangle", "sphere", NULL};
-static const char *const conduction_models[] = {"sph", "thesis", "none", NULL};
-static const char *const substep_policies[] = {"auto", "refuse", NULL};
+/* Names in the order of the enums they become. */
+static const char *const ice_shapes[] = {
+	[THAW_SHAPE_MODEL] = "model", [THAW_SHAPE_BOX] = "box", [THAW_SHAPE_SPHERE] = "sphere",
+	[THAW_SHAPE_SPHERE + 1] = NULL,
+};
+static const char *const source_shapes[] = {
+	[THAW_SOURCE_RECTANGLE] = "rectangle", [THAW_SOURCE_SPHERE] = "sphere",
+	[THAW_SOURCE_SPHERE + 1] = NULL,
+};
+static const char *const conduction_models[] = {
+	[THAW_CONDUCTION_SPH] = "sph", [THAW_CONDUCTION_THESIS] = "thesis",
+	[THAW_CONDUCTION_NONE] = "none", [THAW_CONDUCTION_NONE + 1] = NULL,
+};
+static const char *const substep_policies[] = {
+	[THAW_SUBSTEP_AUTO] = "auto", [THAW_SUBSTEP_REFUSE] = "refuse",
+	[THAW_SUBSTEP_REFUSE + 1] = NULL,
+};
 
 const struct scene_section_info scene_sections[SEC_COUNT] = {
 	[SEC_ROOT] = {"", 0, 0, 0, 0, 0, "the scene"},
@@ -66,11 +91,12 @@ const struct scene_key scene_keys[] = {
 	{SEC_ICE, "fit", KT_FLOAT, "m", D(0), NULL, RANGE(0, 100), AT(thaw_scene_ice, fit),
 	 ONLY(THAW_SHAPE_MODEL),
 	 .help = "if > 0: longest bounding-box side after scaling (overrides scale)"},
-	{SEC_ICE, "temperature", KT_FLOAT, "K", D(263.15), NULL, RANGE(100, C0),
+	{SEC_ICE, "temperature", KT_FLOAT, "K", D(THAW_VOXEL_TEMPERATURE), NULL, RANGE(100, C0),
 	 AT(thaw_scene_ice, temperature), .flags = KF_KELVIN, .help = "initial temperature"},
-	{SEC_ICE, "temperature_c", KT_CELSIUS, "°C", D(263.15 - C0), NULL, RANGE(100 - C0, 0),
+	{SEC_ICE, "temperature_c", KT_CELSIUS, "°C", D(THAW_VOXEL_TEMPERATURE - C0), NULL,
+	 RANGE(100 - C0, 0),
 	 AT(thaw_scene_ice, temperature), .flags = KF_ALIAS, .help = "the same, in °C"},
-	{SEC_ICE, "resolution", KT_INT, "voxels", D(32), NULL, RANGE(2, 512),
+	{SEC_ICE, "resolution", KT_INT, "voxels", D(THAW_VOXEL_RESOLUTION), NULL, RANGE(2, 512),
 	 AT(thaw_scene_ice, resolution), .help = "voxels along the longest bounding-box side"},
 
 	{SEC_FLOOR, "enabled", KT_BOOL, "", D(1), NULL, RANGE(0, 1), AT(thaw_scene_floor, enabled),
@@ -118,7 +144,8 @@ const struct scene_key scene_keys[] = {
 	{SEC_CAMERA, "up", KT_VEC3, "", D(0, 1, 0), NULL, RANGE(-1e3, 1e3),
 	 AT(thaw_scene_camera, up), .flags = KF_NONZERO | KF_UNIT,
 	 .help = "up direction (normalised on load)"},
-	{SEC_CAMERA, "fov_deg", KT_FLOAT, "deg", D(35), NULL, RANGE(1, 179),
+	{SEC_CAMERA, "fov_deg", KT_FLOAT, "deg", D(35), NULL,
+	 RANGE(THAW_TRACE_FOV_MIN, THAW_TRACE_FOV_MAX),
 	 AT(thaw_scene_camera, fov_deg), .help = "vertical field of view"},
 
 	{SEC_LIGHTS, "position", KT_VEC3, "m", D(-0.1, 0.25, 0.2), NULL, RANGE(-1e3, 1e3),
@@ -128,15 +155,17 @@ const struct scene_key scene_keys[] = {
 	{SEC_LIGHTS, "intensity", KT_FLOAT, "", D(1), NULL, RANGE(0, 1e6),
 	 AT(thaw_scene_light, intensity), .help = "scale on color"},
 
-	{SEC_RENDER, "width", KT_INT, "px", D(320), NULL, RANGE(1, 16384),
+	{SEC_RENDER, "width", KT_INT, "px", D(320), NULL, RANGE(1, THAW_TRACE_MAX_SIDE),
 	 AT(thaw_scene_render, width), .help = "image width"},
-	{SEC_RENDER, "height", KT_INT, "px", D(240), NULL, RANGE(1, 16384),
+	{SEC_RENDER, "height", KT_INT, "px", D(240), NULL, RANGE(1, THAW_TRACE_MAX_SIDE),
 	 AT(thaw_scene_render, height), .help = "image height"},
-	{SEC_RENDER, "max_depth", KT_INT, "", D(4), NULL, RANGE(0, 64),
+	{SEC_RENDER, "max_depth", KT_INT, "", D(4), NULL, RANGE(0, THAW_TRACE_MAX_DEPTH),
 	 AT(thaw_scene_render, max_depth), .help = "reflection/refraction bounces"},
-	{SEC_RENDER, "ior_ice", KT_FLOAT, "", D(1.31), NULL, RANGE(1, 3),
+	{SEC_RENDER, "ior_ice", KT_FLOAT, "", D(1.31), NULL,
+	 RANGE(THAW_TRACE_IOR_MIN, THAW_TRACE_IOR_MAX),
 	 AT(thaw_scene_render, ior_ice), .help = "refractive index C_t of Eq. 4.9"},
-	{SEC_RENDER, "ior_water", KT_FLOAT, "", D(1.33), NULL, RANGE(1, 3),
+	{SEC_RENDER, "ior_water", KT_FLOAT, "", D(1.33), NULL,
+	 RANGE(THAW_TRACE_IOR_MIN, THAW_TRACE_IOR_MAX),
 	 AT(thaw_scene_render, ior_water), .help = "refractive index of the water particles"},
 	{SEC_RENDER, "sky_top", KT_VEC3, "", D(0.35, 0.5, 0.8), NULL, RANGE(0, 1e3),
 	 AT(thaw_scene_render, sky_top), .help = "sky colour at the zenith, linear RGB"},
@@ -161,29 +190,34 @@ const struct scene_key scene_keys[] = {
 	{SEC_THERMAL, "conduction", KT_ENUM, "", D(0), "sph", RANGE(0, 0),
 	 AT(thaw_scene_thermal, conduction), .names = conduction_models,
 	 .help = "particle conduction: sph (consistent, default), thesis (Eq. 3.1 as printed), none"},
-	{SEC_THERMAL, "ice_conductivity", KT_FLOAT, "W/(m K)", D(2.22), NULL, RANGE(1e-3, 1e4),
+	{SEC_THERMAL, "ice_conductivity", KT_FLOAT, "W/(m K)", D(THAW_ICE_CONDUCTIVITY), NULL,
+	 RANGE(1e-3, THAW_CONDUCTIVITY_MAX),
 	 AT(thaw_scene_thermal, ice_conductivity), .help = "thermal conductivity of ice"},
-	{SEC_THERMAL, "water_conductivity", KT_FLOAT, "W/(m K)", D(0.56), NULL, RANGE(1e-3, 1e4),
+	{SEC_THERMAL, "water_conductivity", KT_FLOAT, "W/(m K)", D(THAW_WATER_CONDUCTIVITY), NULL,
+	 RANGE(1e-3, THAW_CONDUCTIVITY_MAX),
 	 AT(thaw_scene_thermal, water_conductivity), .help = "of water (a melting particle blends by E_ratio)"},
-	{SEC_THERMAL, "water_heat_capacity", KT_FLOAT, "J/(kg K)", D(4186), NULL, RANGE(1, 1e6),
+	{SEC_THERMAL, "water_heat_capacity", KT_FLOAT, "J/(kg K)", D(THAW_WATER_HEAT_CAPACITY), NULL,
+	 RANGE(1, THAW_WATER_HEAT_CAPACITY_MAX),
 	 AT(thaw_scene_thermal, water_heat_capacity), .help = "of water (C_d of the thesis model)"},
 	{SEC_THERMAL, "substep", KT_ENUM, "", D(0), "auto", RANGE(0, 0),
 	 AT(thaw_scene_thermal, substep), .names = substep_policies,
 	 .help = "past the explicit stability limit: auto (substep) or refuse"},
-	{SEC_THERMAL, "stability_fraction", KT_FLOAT, "", D(0.5), NULL, RANGE(0.01, 1),
+	{SEC_THERMAL, "stability_fraction", KT_FLOAT, "", D(THAW_STABILITY_FRACTION), NULL,
+	 RANGE(0.01, 1),
 	 AT(thaw_scene_thermal, stability_fraction), .help = "substeps are at most this share of the limit"},
 
 	{SEC_WATER, "enabled", KT_BOOL, "", D(1), NULL, RANGE(0, 1), AT(thaw_scene_water, enabled),
 	 .help = "move melt water over the ice and as SPH particles (3.4-3.5)"},
-	{SEC_WATER, "flow_speed", KT_FLOAT, "m/s", D(0.05), NULL, RANGE(1e-4, 10),
+	{SEC_WATER, "flow_speed", KT_FLOAT, "m/s", D(THAW_WATER_FLOW_SPEED), NULL, RANGE(1e-4, 10),
 	 AT(thaw_scene_water, flow_speed), .help = "speed of virtual water over the ice (3.4.1)"},
-	{SEC_WATER, "launch_speed", KT_FLOAT, "m/s", D(0.1), NULL, RANGE(0, 10),
+	{SEC_WATER, "launch_speed", KT_FLOAT, "m/s", D(THAW_WATER_LAUNCH_SPEED), NULL, RANGE(0, 10),
 	 AT(thaw_scene_water, launch_speed), .help = "initial speed of a new water particle (3.4.2)"},
-	{SEC_WATER, "viscosity", KT_FLOAT, "m^2/s", D(1.79e-6), NULL, RANGE(0, 1),
-	 AT(thaw_scene_water, viscosity), .help = "kinematic viscosity (water at 0 °C: 1.79e-6)"},
+	{SEC_WATER, "viscosity", KT_FLOAT, "m^2/s", D(THAW_WATER_VISCOSITY), NULL, RANGE(0, 1),
+	 AT(thaw_scene_water, viscosity),
+	 .help = "kinematic viscosity (water at 0 °C: 1.79e-6); 0: none"},
 	{SEC_WATER, "tension", KT_BOOL, "", D(1), NULL, RANGE(0, 1), AT(thaw_scene_water, tension),
 	 .help = "interfacial tension water-water and water-ice (Eq. 3.14)"},
-	{SEC_WATER, "max_substeps", KT_INT, "", D(1000), NULL, RANGE(1, 1e7),
+	{SEC_WATER, "max_substeps", KT_INT, "", D(THAW_WATER_FRAME_SUBSTEPS), NULL, RANGE(1, 1e7),
 	 AT(thaw_scene_water, max_substeps), .help = "SPH substeps per frame: each step gets max_substeps / steps_per_frame, rounded down, at least 1; beyond, slow motion"},
 
 	{SEC_OUTPUT, "dir", KT_STRING, "", D(0), "out", RANGE(0, 0), AT(thaw_scene_output, dir),

@@ -77,7 +77,8 @@ static enum thaw_status check_params(const struct thaw_thermal_params *p, struct
 		                      "thermal: conduction radius must be in (1, 4] voxel edges "
 		                      "(got %g)", p->conduction_radius);
 	const float mats[3] = {p->ice_conductivity, p->water_conductivity, p->water_heat_capacity};
-	const float top[3] = {1e4f, 1e4f, 1e6f};
+	const float top[3] = {THAW_CONDUCTIVITY_MAX, THAW_CONDUCTIVITY_MAX,
+	                      THAW_WATER_HEAT_CAPACITY_MAX};
 	for (int i = 0; i < 3; i++)
 		if (mats[i] != 0.0f && !(mats[i] > 0.0f && mats[i] <= top[i]))
 			return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
@@ -221,6 +222,22 @@ enum thaw_status thaw_thermal_dt_limit(const struct thaw_ice *ice,
 	enum thaw_status rc = thermal_plan(&mat, &q, plan, err);
 	if (!rc)
 		*limit = plan->dt_limit;
+	free(plan);
+	return rc;
+}
+
+enum thaw_status thaw_thermal_params_check(const struct thaw_ice *ice,
+                                           const struct thaw_thermal_params *p,
+                                           struct thaw_error *err)
+{
+	if (!ice || !p)
+		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
+		                      "thermal: need an ice and params");
+	struct thermal_material mat = thermal_material_of(ice);
+	struct thermal_plan *plan = malloc(sizeof(*plan));
+	if (!plan)
+		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+	enum thaw_status rc = thermal_plan(&mat, p, plan, err);
 	free(plan);
 	return rc;
 }

@@ -5,11 +5,12 @@
 #include "trace_params.h"
 
 #include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "shared/kfn.h"
 
-#define MAX_SIDE 16384
 #define PI_F	 3.14159265358979f
 
 static void put3(float dst[4], thaw_f3 v, float w)
@@ -26,9 +27,18 @@ static thaw_f3 get3(const float v[3])
 }
 
 static enum thaw_status range(const struct thaw_scene *s, struct thaw_error *err, const char *key,
-			      const char *what, double got)
+			      const char *fmt, ...) __attribute__((format(printf, 4, 5)));
+
+static enum thaw_status range(const struct thaw_scene *s, struct thaw_error *err, const char *key,
+			      const char *fmt, ...)
 {
-	return thaw_error_set(err, THAW_ERR_RANGE, s->path, 0, 0, key, "%s, got %g", what, got);
+	char msg[256];
+	va_list ap;
+
+	va_start(ap, fmt);
+	vsnprintf(msg, sizeof(msg), fmt, ap);
+	va_end(ap);
+	return thaw_error_set(err, THAW_ERR_RANGE, s->path, 0, 0, key, "%s", msg);
 }
 
 static enum thaw_status check_counts(const char *what, uint32_t count, uint32_t node_count,
@@ -55,31 +65,44 @@ enum thaw_status thaw_trace_check_sphere_counts(uint32_t sphere_count, uint32_t 
 	return check_counts("water spheres", sphere_count, node_count, err);
 }
 
+/* The limits are those of the scene's key table (trace.h): a scene that
+ * loaded passes. */
 static enum thaw_status check_scene(const struct thaw_scene *s, struct thaw_error *err)
 {
 	const struct thaw_scene_render *r = &s->render;
+	const double ior_lo = THAW_TRACE_IOR_MIN, ior_hi = THAW_TRACE_IOR_MAX;
+	const double fov_lo = THAW_TRACE_FOV_MIN, fov_hi = THAW_TRACE_FOV_MAX;
 
-	if (r->width < 1 || r->width > MAX_SIDE)
-		return range(s, err, "render.width", "must be in [1, 16384]", r->width);
-	if (r->height < 1 || r->height > MAX_SIDE)
-		return range(s, err, "render.height", "must be in [1, 16384]", r->height);
+	if (r->width < 1 || r->width > THAW_TRACE_MAX_SIDE)
+		return range(s, err, "render.width", "must be in [1, %d], got %d",
+			     THAW_TRACE_MAX_SIDE, r->width);
+	if (r->height < 1 || r->height > THAW_TRACE_MAX_SIDE)
+		return range(s, err, "render.height", "must be in [1, %d], got %d",
+			     THAW_TRACE_MAX_SIDE, r->height);
 	if (r->max_depth < 0 || r->max_depth > THAW_TRACE_MAX_DEPTH)
-		return range(s, err, "render.max_depth", "must be in [0, 16]", r->max_depth);
-	if (!(r->ior_ice >= 1.0f && r->ior_ice <= 4.0f))
-		return range(s, err, "render.ior_ice", "must be in [1, 4]", r->ior_ice);
-	if (!(r->ior_water >= 1.0f && r->ior_water <= 4.0f))
-		return range(s, err, "render.ior_water", "must be in [1, 4]", r->ior_water);
+		return range(s, err, "render.max_depth", "must be in [0, %d], got %d",
+			     THAW_TRACE_MAX_DEPTH, r->max_depth);
+	if (!(r->ior_ice >= ior_lo && r->ior_ice <= ior_hi))
+		return range(s, err, "render.ior_ice", "must be in [%g, %g], got %g", ior_lo,
+			     ior_hi, (double)r->ior_ice);
+	if (!(r->ior_water >= ior_lo && r->ior_water <= ior_hi))
+		return range(s, err, "render.ior_water", "must be in [%g, %g], got %g", ior_lo,
+			     ior_hi, (double)r->ior_water);
 	if (!(r->ice_transparency >= 0.0f && r->ice_transparency <= 1.0f))
-		return range(s, err, "render.ice_transparency", "must be in [0, 1]",
-			     r->ice_transparency);
+		return range(s, err, "render.ice_transparency", "must be in [0, 1], got %g",
+			     (double)r->ice_transparency);
 	if (!(r->min_intensity >= 0.0f && r->min_intensity <= 1.0f))
-		return range(s, err, "render.min_intensity", "must be in [0, 1]", r->min_intensity);
-	if (!(s->camera.fov_deg > 0.0f && s->camera.fov_deg < 180.0f))
-		return range(s, err, "camera.fov_deg", "must be in (0, 180)", s->camera.fov_deg);
+		return range(s, err, "render.min_intensity", "must be in [0, 1], got %g",
+			     (double)r->min_intensity);
+	if (!(s->camera.fov_deg >= fov_lo && s->camera.fov_deg <= fov_hi))
+		return range(s, err, "camera.fov_deg", "must be in [%g, %g], got %g", fov_lo,
+			     fov_hi, (double)s->camera.fov_deg);
 	if (s->light_count < 0 || s->light_count > THAW_SCENE_MAX_LIGHTS)
-		return range(s, err, "lights", "at most 8 lights", s->light_count);
+		return range(s, err, "lights", "at most %d lights, got %d", THAW_SCENE_MAX_LIGHTS,
+			     s->light_count);
 	if (s->floor.enabled && !(s->floor.checker > 0.0f))
-		return range(s, err, "floor.checker", "must be > 0", s->floor.checker);
+		return range(s, err, "floor.checker", "must be > 0, got %g",
+			     (double)s->floor.checker);
 	return THAW_OK;
 }
 
@@ -103,12 +126,13 @@ enum thaw_status thaw_trace_params_setup(const struct thaw_scene *s,
 	pos = get3(s->camera.position);
 	fwd = thaw_f3_sub(get3(s->camera.look_at), pos);
 	if (!(thaw_f3_len(fwd) > 0.0f))
-		return range(s, err, "camera.look_at", "must differ from camera.position", 0.0);
+		return range(s, err, "camera.look_at", "must differ from camera.position");
 	fwd = thaw_f3_normalize(fwd);
 	right = thaw_f3_cross(fwd, get3(s->camera.up));
 	if (!(thaw_f3_len(right) > 1e-6f))
-		return range(s, err, "camera.up", "must not be parallel to the view direction",
-			     thaw_f3_len(right));
+		return range(s, err, "camera.up",
+			     "must not be parallel to the view direction (|fwd x up| = %g)",
+			     (double)thaw_f3_len(right));
 	right = thaw_f3_normalize(right);
 	up = thaw_f3_cross(right, fwd);
 	tan_half = tanf(0.5f * s->camera.fov_deg * PI_F / 180.0f);
@@ -132,7 +156,6 @@ enum thaw_status thaw_trace_params_setup(const struct thaw_scene *s,
 	p->optics[0] = r->ior_ice;
 	p->optics[1] = r->min_intensity;
 	p->optics[2] = THAW_TRACE_EPS;
-	/* The lead maps render.ior_water here once the scene has the key. */
 	p->optics[3] = r->ior_water;
 	p->shade[0] = THAW_TRACE_SPECULAR;
 	p->shade[1] = THAW_TRACE_SHININESS;
@@ -155,4 +178,11 @@ enum thaw_status thaw_trace_params_setup(const struct thaw_scene *s,
 		put3(p->light_col[i], thaw_f3_scale(get3(l->color), l->intensity), 0.0f);
 	}
 	return THAW_OK;
+}
+
+enum thaw_status thaw_trace_scene_check(const struct thaw_scene *s, struct thaw_error *err)
+{
+	struct thaw_trace_params p;
+
+	return thaw_trace_params_setup(s, NULL, &p, err);
 }

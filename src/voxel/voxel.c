@@ -13,8 +13,8 @@
 #include "thaw/import.h"
 #include "voxel_internal.h"
 
-#define DEFAULT_RESOLUTION 32
-#define DEFAULT_TEMPERATURE 263.15f /* K: -10 °C */
+_Static_assert(MAX_DIM == THAW_VOXEL_MAX_DIM && MAX_CELLS == THAW_VOXEL_MAX_CELLS,
+               "voxel.h states the lattice limits");
 /* Rows run along this axis.  Along y (up), the bunny's open base lets plain
  * parity leak whole columns (see docs/voxelization.md). */
 #define PARITY_AXIS 1
@@ -146,7 +146,7 @@ static enum thaw_status make_lattice(const struct thaw_mesh_report *r,
 	if (!(longest > 0.0))
 		return thaw_error_set(err, THAW_ERR_MODEL, NULL, 0, 0, NULL,
 		                      "mesh is a single point; nothing to voxelize");
-	int res = d->resolution ? d->resolution : DEFAULT_RESOLUTION;
+	int res = d->resolution ? d->resolution : THAW_VOXEL_RESOLUTION;
 	if (d->h == 0.0f && (res < 1 || res > MAX_DIM - 2 * THAW_VOXEL_MARGIN))
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "resolution",
 		                      "must be in [1, %d], got %d", MAX_DIM - 2 * THAW_VOXEL_MARGIN, res);
@@ -185,6 +185,26 @@ static enum thaw_status make_lattice(const struct thaw_mesh_report *r,
 		                      L->n[2], MAX_CELLS);
 	L->h = h;
 	*h_out = h;
+	return THAW_OK;
+}
+
+enum thaw_status thaw_voxel_lattice(const struct thaw_mesh_report *r,
+                                    const struct thaw_voxel_desc *desc, int32_t dims[3],
+                                    float origin[3], float *h, struct thaw_error *err)
+{
+	static const struct thaw_voxel_desc zero;
+	struct lattice L;
+	float o[3], hh = 0.0f;
+	enum thaw_status s = make_lattice(r, desc ? desc : &zero, &L, o, &hh, err);
+	if (s)
+		return s;
+	for (int a = 0; a < 3; a++) {
+		dims[a] = L.n[a];
+		if (origin)
+			origin[a] = o[a];
+	}
+	if (h)
+		*h = hh;
 	return THAW_OK;
 }
 
@@ -252,7 +272,7 @@ enum thaw_status thaw_voxelize(const struct thaw_mesh *mesh, const struct thaw_v
 		goto err_inside;
 	}
 	struct thaw_ice *ice = NULL;
-	float temp = d->temperature > 0.0f ? d->temperature : DEFAULT_TEMPERATURE;
+	float temp = d->temperature > 0.0f ? d->temperature : THAW_VOXEL_TEMPERATURE;
 	if ((s = thaw_ice_from_cells(L.n, origin, h, inside, temp, &ice, err)))
 		goto err_inside;
 	ice->method = method;

@@ -52,6 +52,18 @@ static enum thaw_status knob(float *v, float d, double lo, double hi, const char
 	return THAW_OK;
 }
 
+/* The physical viscosity: the default for 0, none with the flag. */
+static enum thaw_status viscosity(struct thaw_water_params *p, struct thaw_error *err)
+{
+	if (!(p->flags & THAW_WATER_NO_VISCOSITY))
+		return knob(&p->viscosity, THAW_WATER_VISCOSITY, 0.0, 1.0, "viscosity", err);
+	if (p->viscosity != 0.0f)
+		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "viscosity",
+				      "water: viscosity must be 0 with THAW_WATER_NO_VISCOSITY, got %g",
+				      p->viscosity);
+	return THAW_OK;
+}
+
 /* Default walls around the ice: x/z extent tripled about the lattice's
  * centre, floor under the lowest particle, top twice the lattice height
  * above it. */
@@ -89,11 +101,12 @@ static enum thaw_status resolve(const struct water_lattice *lat, struct thaw_wat
 				      "water: without ice, particle_volume must be given");
 	if ((rc = knob(&p->particle_volume, lat->v_d, 1e-18, 1.0, "particle_volume", err)) ||
 	    (rc = knob(&p->support, 2.4f, 1.5, 4.0, "support", err)) ||
-	    (rc = knob(&p->viscosity, THAW_WATER_VISCOSITY, 0.0, 1.0, "viscosity", err)) ||
+	    (rc = viscosity(p, err)) ||
 	    (rc = knob(&p->alpha, 0.04f, 0.0, 1.0, "alpha", err)) ||
 	    (rc = knob(&p->cfl, 0.4f, 1e-3, 1.0, "cfl", err)) ||
-	    (rc = knob(&p->flow_speed, 0.05f, 1e-6, 100.0, "flow_speed", err)) ||
-	    (rc = knob(&p->launch_speed, 0.1f, 0.0, 100.0, "launch_speed", err)) ||
+	    (rc = knob(&p->flow_speed, THAW_WATER_FLOW_SPEED, 1e-6, 100.0, "flow_speed", err)) ||
+	    (rc = knob(&p->launch_speed, THAW_WATER_LAUNCH_SPEED, 0.0, 100.0, "launch_speed",
+		       err)) ||
 	    (rc = knob(&p->rest_speed, 0.05f, 1e-6, 100.0, "rest_speed", err)) ||
 	    (rc = knob(&p->gravity, (float)THAW_GRAVITY, 0.0, 1000.0, "gravity", err)))
 		return rc;
@@ -132,7 +145,7 @@ static enum thaw_status resolve(const struct water_lattice *lat, struct thaw_wat
 				      "water: capacity must be at most %u, got %u",
 				      WATER_MAX_CAPACITY, p->capacity);
 	if (p->max_substeps == 0)
-		p->max_substeps = 1000;
+		p->max_substeps = THAW_WATER_MAX_SUBSTEPS;
 	if (p->max_substeps < 0)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "max_substeps",
 				      "water: max_substeps must be >= 1, got %d", p->max_substeps);
@@ -145,7 +158,7 @@ static enum thaw_status resolve(const struct water_lattice *lat, struct thaw_wat
 				      "water: max_coast_rounds must be in [1, 100000], got %d",
 				      p->max_coast_rounds);
 	if (p->flags & ~(THAW_WATER_NO_TENSION | THAW_WATER_NO_TRANSFER | THAW_WATER_SLIP_FLOOR |
-			 THAW_WATER_NO_COAST))
+			 THAW_WATER_NO_COAST | THAW_WATER_NO_VISCOSITY))
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "flags",
 				      "water: unknown flags 0x%x", (unsigned)p->flags);
 	return THAW_OK;
@@ -362,6 +375,46 @@ void thaw_water_free(struct thaw_water *w)
 	free(w->ice_vq);
 	free(w->ice_carry);
 	free(w);
+}
+
+/* Host bytes thaw_water_create allocates below, array by array. */
+static uint64_t create_bytes(const struct thaw_water *w, const struct thaw_water_work *wk)
+{
+	uint64_t cap = w->capacity, ni = (uint64_t)wk->lat.count + 1;
+	uint64_t nc = (uint64_t)wk->base.ncells + 2;
+	uint64_t per_slot = 2 * 3 * (sizeof(*w->pos) + sizeof(*w->vel)) + 2 * sizeof(*w->vq) +
+			    sizeof(*wk->tag) + sizeof(*wk->tag2) + sizeof(*wk->key) +
+			    sizeof(*wk->sorted) + sizeof(*wk->density) + sizeof(*wk->prho2);
+	uint64_t per_ice = sizeof(*w->ice_vq) + sizeof(*w->ice_carry) + sizeof(*wk->delta) +
+			   sizeof(*wk->flags);
+	return sizeof(*w) + sizeof(*wk) + cap * per_slot + ni * per_ice +
+	       nc * (sizeof(*wk->cell_start) + sizeof(*wk->fill)) +
+	       (uint64_t)water_claim_count(&wk->lat) * sizeof(*wk->claim);
+}
+
+enum thaw_status thaw_water_params_check(const struct thaw_ice *ice,
+					 const struct thaw_water_params *p,
+					 struct thaw_water_params *resolved, uint64_t *bytes,
+					 struct thaw_error *err)
+{
+	struct thaw_water *w = calloc(1, sizeof(*w));
+	struct thaw_water_work *wk = calloc(1, sizeof(*wk));
+	enum thaw_status rc = THAW_OK;
+	if (!w || !wk) {
+		rc = thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+		goto out;
+	}
+	wk->lat = water_lattice_of(ice);
+	if ((rc = water_setup(&wk->lat, p, w, &wk->base, err)))
+		goto out;
+	if (resolved)
+		*resolved = w->params;
+	if (bytes)
+		*bytes = create_bytes(w, wk);
+out:
+	free(w);
+	free(wk);
+	return rc;
 }
 
 enum thaw_status thaw_water_create(const struct thaw_ice *ice, const struct thaw_water_params *p,
