@@ -105,11 +105,31 @@ def main():
         rc, out, _ = run('check', os.path.join(SRC, 'scenes', 'cube.json'))
         check(rc == 0 and 'render.width' in out and 'simulation.dt' in out, 'check prints parameters')
 
-        # A missing device: exit 3, one line.
+        # A missing device under --device cl: exit 3, one line.
         rc, _, err = run('run', '-q', '-o', os.path.join(tmp, 'nodev'), '--frames', '1',
-                         env={'THAW_CL_PLATFORM': '99'})
-        check(rc == 3, 'missing OpenCL platform exits 3 (got %d)' % rc)
+                         '--device', 'cl', env={'THAW_CL_PLATFORM': '99'})
+        check(rc == 3, 'missing OpenCL platform under --device cl exits 3 (got %d)' % rc)
         one_line_error(err, 'missing device')
+
+        # No OpenCL platform at all (ocl-icd given an empty vendor folder):
+        # --device auto, the default, runs the C twins with one warning;
+        # --device cl refuses with exit 3 and writes no frame.
+        empty = os.path.join(tmp, 'no-icd')
+        os.mkdir(empty)
+        small = ('--frames', '1', '--set', 'render.width=32', '--set', 'render.height=24',
+                 '--tracer', 'ref')
+        rc, _, err = run('run', '-o', os.path.join(tmp, 'auto'), *small,
+                         env={'OCL_ICD_VENDORS': empty})
+        warned = [l for l in err.splitlines() if 'C twins' in l]
+        check(rc == 0 and len(warned) == 1 and
+              os.path.exists(os.path.join(tmp, 'auto', 'frame_0000.png')),
+              '--device auto without OpenCL runs the C twins with one warning (rc %d, %r)'
+              % (rc, err[-300:]))
+        rc, _, err = run('run', '-q', '-o', os.path.join(tmp, 'strict'), '--device', 'cl',
+                         *small, env={'OCL_ICD_VENDORS': empty})
+        check(rc == 3 and not os.path.exists(os.path.join(tmp, 'strict', 'frame_0000.png')),
+              '--device cl without OpenCL exits 3 and writes no frame (got %d)' % rc)
+        one_line_error(err, '--device cl without OpenCL')
 
         # An output folder that cannot be made: exit 2, nothing written.
         blocker = write(tmp, 'blocker', 'x')

@@ -402,20 +402,8 @@ int main(void)
 	CHECK(ice != NULL);
 	if (!ice || st)
 		return thaw_test_done();
-	struct thaw_thermal_params tp = {
-	    .dt = s->simulation.dt,
-	    .air_temperature = s->air.temperature,
-	    .air_h = s->air.h,
-	    .conduction = (enum thaw_conduction)s->thermal.conduction,
-	    .ice_conductivity = s->thermal.ice_conductivity,
-	    .water_conductivity = s->thermal.water_conductivity,
-	    .water_heat_capacity = s->thermal.water_heat_capacity,
-	    .substep = (enum thaw_substep)s->thermal.substep,
-	    .stability_fraction = s->thermal.stability_fraction,
-	    .sources = s->sources,
-	    .source_count = s->source_count,
-	    .seed = s->simulation.seed,
-	};
+	/* The pipeline's own mapping of the scene, so both simulate alike. */
+	struct thaw_thermal_params tp = thaw_scene_thermal_params(s);
 	struct cam c;
 	cam_setup(s, &c);
 	static uint8_t box_out[W * HT], box_in[W * HT];

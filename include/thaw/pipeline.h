@@ -5,7 +5,7 @@
  *   import → voxel → [ thermal → water → surface (marching cubes) → bvh → trace → image ]
  *   per frame
  *
- *   struct thaw_run_desc d = { .scene = s, .device = THAW_DEVICE_CL };
+ *   struct thaw_run_desc d = { .scene = s };   // device and tracer: AUTO
  *   enum thaw_status st = thaw_run(&d, &report, &err);
  *
  * With THAW_DEVICE_CL the thermal, marching-cubes and LBVH stages run as
@@ -19,8 +19,12 @@
 #include "thaw/common.h"
 #include "thaw/import.h"
 #include "thaw/scene.h"
+#include "thaw/thermal.h"
 
-enum thaw_device { THAW_DEVICE_CL = 0, THAW_DEVICE_REF };
+/* AUTO (the default): OpenCL where a platform exists, else the C twins with
+ * a one-line warning.  CL insists (THAW_ERR_NO_DEVICE without it); REF makes
+ * no OpenCL call. */
+enum thaw_device { THAW_DEVICE_AUTO = 0, THAW_DEVICE_CL, THAW_DEVICE_REF };
 enum thaw_tracer { THAW_TRACER_AUTO = 0, THAW_TRACER_GL, THAW_TRACER_REF };
 
 /* The stages timed per frame, in data-flow order. */
@@ -61,6 +65,8 @@ struct thaw_run_report {
 	                               * CL without GL: "read-back"; C path: "upload"
 	                               * (to GL) or "host" (C tracer) */
 	char voxel_method[32];
+	char physics[16];             /* the backend that ran: "OpenCL" or "C" */
+	char tracer[16];              /* "GL" or "C" */
 };
 
 /* What thaw_run_check finds a run of the scene would build and hold. */
@@ -96,6 +102,10 @@ enum thaw_status thaw_run_check(const struct thaw_scene *scene, struct thaw_run_
 
 /** Print the estimate: bodies, lattice, memory ("# " comment lines). */
 void thaw_run_estimate_print(const struct thaw_run_estimate *est, FILE *f);
+
+/** The scene's thermal settings as the thermal stage takes them (the one
+ *  mapping; src/pipeline/settings.c). */
+struct thaw_thermal_params thaw_scene_thermal_params(const struct thaw_scene *s);
 
 /** Run the scene: writes <output.dir>/<prefix>NNNN.png per frame and
  *  stats.jsonl, and fills report (may be NULL) with the per-stage times;

@@ -1,7 +1,7 @@
 /*
  * thaw — command line.
  *
- *   thaw run [SCENE] [-o DIR] [--frames N] [--set key=value]... [--device cl|ref]
+ *   thaw run [SCENE] [-o DIR] [--frames N] [--set key=value]... [--device auto|cl|ref]
  *            [--tracer auto|gl|ref] [-q|-v]
  *   thaw check SCENE [--set key=value]...   (refuses what run refuses, writes nothing)
  *   thaw bench thermal|water [options]
@@ -35,7 +35,8 @@ static const char usage[] =
 	"  -o, --output DIR       write frames and stats.jsonl to DIR (overrides output.dir)\n"
 	"  -n, --frames N         number of frames (overrides simulation.frames)\n"
 	"  -s, --set KEY=VALUE    override one scene key, e.g. --set render.width=640\n"
-	"  -d, --device cl|ref    OpenCL kernels (default) or the plain-C reference path\n"
+	"  -d, --device auto|cl|ref  OpenCL kernels where a platform exists, else the C twins\n"
+	"                         (default); OpenCL or fail; the plain-C reference path\n"
 	"  -t, --tracer auto|gl|ref  GL compute tracer, its C twin, or GL if available (default)\n"
 	"  -q, --quiet            print nothing but errors\n"
 	"  -v, --verbose          print devices, sharing path and set-up details\n"
@@ -50,10 +51,15 @@ static int fail_usage(const char *fmt, const char *arg)
 	return 2;
 }
 
-static int report(const struct thaw_error *err)
+/* The exit status follows the status returned, never only the error's
+ * code: a failure that set no message still exits non-zero. */
+static int report(enum thaw_status st, const struct thaw_error *err)
 {
-	thaw_error_print(err, stderr);
-	return thaw_status_exit_code(err->code);
+	if (err->code)
+		thaw_error_print(err, stderr);
+	else
+		fprintf(stderr, "thaw: %s\n", thaw_status_str(st));
+	return thaw_status_exit_code(st ? st : err->code);
 }
 
 int main(int argc, char **argv)
@@ -92,7 +98,7 @@ int main(int argc, char **argv)
 	const char *sets[256];
 	int nsets = 0;
 	const char *out_dir = NULL, *frames = NULL;
-	struct thaw_run_desc desc = {.device = THAW_DEVICE_CL, .tracer = THAW_TRACER_AUTO};
+	struct thaw_run_desc desc = {.device = THAW_DEVICE_AUTO, .tracer = THAW_TRACER_AUTO};
 	enum thaw_log_level level = THAW_LOG_NORMAL;
 	optind = 2;
 	opterr = 0;
@@ -111,12 +117,14 @@ int main(int argc, char **argv)
 			sets[nsets++] = optarg;
 			break;
 		case 'd':
-			if (!strcmp(optarg, "cl"))
+			if (!strcmp(optarg, "auto"))
+				desc.device = THAW_DEVICE_AUTO;
+			else if (!strcmp(optarg, "cl"))
 				desc.device = THAW_DEVICE_CL;
 			else if (!strcmp(optarg, "ref"))
 				desc.device = THAW_DEVICE_REF;
 			else
-				return fail_usage("--device must be cl or ref, not '%s'", optarg);
+				return fail_usage("--device must be auto, cl or ref, not '%s'", optarg);
 			break;
 		case 't':
 			if (!strcmp(optarg, "auto"))
@@ -157,7 +165,7 @@ int main(int argc, char **argv)
 	enum thaw_status st = scene_path ? thaw_scene_load(scene_path, &scene, &err)
 	                                 : thaw_scene_default(&scene, &err);
 	if (st)
-		return report(&err);
+		return report(st, &err);
 	char buf[1200];
 	for (int i = 0; i < nsets && !st; i++)
 		st = thaw_scene_set(scene, sets[i], &err);
@@ -171,7 +179,7 @@ int main(int argc, char **argv)
 	}
 	if (st) {
 		thaw_scene_free(scene);
-		return report(&err);
+		return report(st, &err);
 	}
 	if (is_check) {
 		/* What run would refuse, by the functions run calls, before
@@ -179,7 +187,7 @@ int main(int argc, char **argv)
 		struct thaw_run_estimate est;
 		if ((st = thaw_run_check(scene, &est, &err))) {
 			thaw_scene_free(scene);
-			return report(&err);
+			return report(st, &err);
 		}
 		thaw_scene_print(scene, stdout);
 		thaw_run_estimate_print(&est, stdout);
@@ -195,7 +203,7 @@ int main(int argc, char **argv)
 		if (desc.progress)
 			fputc('\n', stderr);
 		thaw_scene_free(scene);
-		return report(&err);
+		return report(st, &err);
 	}
 	if (level >= THAW_LOG_NORMAL)
 		thaw_run_report_print(&rep, stderr);
