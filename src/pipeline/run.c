@@ -102,6 +102,157 @@ static int cmp_double(const void *a, const void *b)
 	return (x > y) - (x < y);
 }
 
+/* Everything before the first frame: the checks (thaw check's too), the
+ * water stage, the output folder, the backends and the frame buffer. */
+static enum thaw_status open_run(struct run *r, const struct thaw_run_desc *desc,
+                                 struct thaw_run_report *rep, struct thaw_error *err)
+{
+	const struct thaw_scene *s = r->scene;
+	struct thaw_run_estimate est;
+	enum thaw_status st;
+	/* Bad input is found before anything is written, the folder included. */
+	if ((st = run_prepare(r, &est, err)))
+		return st;
+	for (int i = 0; i < est.ice_count; i++) {
+		const struct thaw_mesh_report *m = &est.meshes[i];
+		thaw_log_info("ice[%d]: %u triangles, %u vertices, %u open edges (%u holes), "
+		              "%u non-manifold edges",
+		              i, m->triangles, m->vertices, m->boundary_edges, m->holes,
+		              m->nonmanifold_edges);
+	}
+	snprintf(rep->voxel_method, sizeof(rep->voxel_method), "%s", est.voxel_method);
+	thaw_log_info("voxelized: %u ice particles on a %dx%dx%d lattice, h = %.4g m (%s)",
+	              r->ice->count, r->ice->dims[0], r->ice->dims[1], r->ice->dims[2], r->ice->h,
+	              rep->voxel_method);
+	thaw_log_verbose("memory: about %.1f MiB (lattice %.1f, image %.1f, water %.1f)",
+	                 MIB(est.total_bytes), MIB(est.lattice_bytes), MIB(est.image_bytes),
+	                 MIB(est.water_bytes));
+	if ((s->water.enabled && (st = run_open_water(r, err))) || (st = make_dir(s, err)) ||
+	    (st = run_open_backends(r, desc->device, desc->tracer, rep, err)))
+		return st;
+	rep->particles_initial = r->ice->count;
+	r->rgb = malloc((size_t)s->render.width * s->render.height * 3);
+	if (!r->rgb)
+		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+	return THAW_OK;
+}
+
+/* The simulation's state between frames. */
+struct sim {
+	struct thaw_thermal_params tp;
+	struct thaw_thermal_totals totals;
+	struct thaw_water_stats ws;       /* the last water call's */
+	struct thaw_water_stats frame_ws; /* summed over the frame's calls */
+};
+
+/* The steps_per_frame time steps before a frame.  The water stage follows
+ * each thermal step (thesis 3: every time step runs heat, phase change,
+ * virtual water and particle motion), so virtual water runs down the ice a
+ * cell per step and drips as it arrives, not a cell per frame. */
+static enum thaw_status simulate(struct run *r, struct sim *m, double *ms, struct thaw_error *err)
+{
+	const struct thaw_scene *s = r->scene;
+	m->frame_ws = (struct thaw_water_stats){.particles = m->ws.particles};
+	for (int step = 0; step < s->simulation.steps_per_frame; step++) {
+		double t0 = thaw_now_ms();
+		enum thaw_status st = r->physics->thermal_step(r, &m->tp, &m->totals, err);
+		if (st) {
+			/* A refused time step is the scene's fault: name it. */
+			if (st == THAW_ERR_RANGE && err && !err->file[0])
+				snprintf(err->file, sizeof(err->file), "%.*s",
+				         (int)sizeof(err->file) - 1, s->path);
+			return st;
+		}
+		m->tp.first_step++;
+		double tw = thaw_now_ms();
+		ms[THAW_STAGE_THERMAL] += tw - t0;
+		if (!r->water)
+			continue;
+		if ((st = r->physics->water_step(r, m->tp.dt, &m->ws, err)))
+			return st;
+		ms[THAW_STAGE_WATER] += thaw_now_ms() - tw;
+		struct thaw_water_stats *f = &m->frame_ws;
+		f->particles = m->ws.particles;
+		f->substeps += m->ws.substeps;
+		f->sph_time += m->ws.sph_time;
+		f->coasted += m->ws.coasted;
+		f->neighbour_ms += m->ws.neighbour_ms;
+		f->sph_ms += m->ws.sph_ms + m->ws.coast_ms;
+	}
+	return THAW_OK;
+}
+
+/* Frame f drawn and written: geometry, trace, PNG, the report, stats. */
+static enum thaw_status draw(struct run *r, const struct sim *m, int f, double *ms,
+                             struct thaw_stats *stats, struct thaw_run_report *rep,
+                             struct thaw_error *err)
+{
+	const struct thaw_scene *s = r->scene;
+	struct thaw_trace_frame fr = {0};
+	enum thaw_status st;
+	if ((st = r->physics->geometry(r, &fr, ms, err)))
+		return st;
+	double t3 = thaw_now_ms();
+	if ((st = r->tracer_ops->render(r, &fr, err)))
+		return st;
+	double t4 = thaw_now_ms();
+	ms[THAW_STAGE_TRACE] = t4 - t3;
+	if (s->output.write_png) {
+		char path[1400];
+		snprintf(path, sizeof(path), "%s/%s%04d.png", s->output.dir, s->output.prefix, f);
+		if ((st = thaw_image_write_png(path, s->render.width, s->render.height, r->rgb, err)))
+			return st;
+	}
+	ms[THAW_STAGE_OUTPUT] = thaw_now_ms() - t4;
+	uint32_t alive = r->ice->count - m->totals.removed;
+	if (f == 0)
+		rep->triangles_first = fr.tri_count;
+	rep->triangles_last = fr.tri_count;
+	rep->particles_final = alive;
+	rep->water_particles_last = m->ws.particles;
+	rep->frames = f + 1;
+	if (!stats)
+		return THAW_OK;
+	struct thaw_stats_frame sf = {
+		.frame = f,
+		.sim_time = (double)f * s->simulation.steps_per_frame * s->simulation.dt,
+		.particles = alive,
+		.triangles = fr.tri_count,
+		.heat_in_air = m->totals.heat_in_air,
+		.heat_in_photons = m->totals.heat_in_photons,
+		.water_particles = m->ws.particles,
+		.sph_substeps = m->frame_ws.substeps,
+		.sph_time = m->frame_ws.sph_time,
+		.coasted = m->frame_ws.coasted,
+		.sph_ms = m->frame_ws.neighbour_ms + m->frame_ws.sph_ms,
+		.thermal_ran = m->totals.ran_mask,
+		.water_ran = r->water != NULL && f > 0,
+		.ms = ms,
+	};
+	return thaw_stats_write(stats, &sf, err);
+}
+
+/* Each stage's total and median over the frames run. */
+static enum thaw_status stage_times(struct thaw_run_report *rep, const double *per_frame,
+                                    struct thaw_error *err)
+{
+	int n = rep->frames;
+	double *col = malloc(((size_t)n + 1) * sizeof(double));
+	if (!col)
+		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+	for (int k = 0; k < THAW_STAGE_COUNT; k++) {
+		for (int f = 0; f < n; f++) {
+			col[f] = per_frame[(size_t)f * THAW_STAGE_COUNT + k];
+			rep->stage_ms[k] += col[f];
+		}
+		qsort(col, (size_t)n, sizeof(double), cmp_double);
+		rep->stage_median_ms[k] =
+		        n ? (n % 2 ? col[n / 2] : 0.5 * (col[n / 2 - 1] + col[n / 2])) : 0;
+	}
+	free(col);
+	return THAW_OK;
+}
+
 enum thaw_status thaw_run(const struct thaw_run_desc *desc, struct thaw_run_report *report,
                           struct thaw_error *err)
 {
@@ -116,32 +267,10 @@ enum thaw_status thaw_run(const struct thaw_run_desc *desc, struct thaw_run_repo
 	double t_setup = thaw_now_ms();
 	enum thaw_status st;
 
-	/* Bad input is found before anything is written, the folder included:
-	 * thaw check comes through run_prepare too. */
-	struct thaw_run_estimate est;
-	if ((st = run_prepare(&r, &est, err)))
+	if ((st = open_run(&r, desc, rep, err)))
 		goto out;
-	for (int i = 0; i < est.ice_count; i++) {
-		const struct thaw_mesh_report *m = &est.meshes[i];
-		thaw_log_info("ice[%d]: %u triangles, %u vertices, %u open edges (%u holes), "
-		              "%u non-manifold edges",
-		              i, m->triangles, m->vertices, m->boundary_edges, m->holes,
-		              m->nonmanifold_edges);
-	}
-	snprintf(rep->voxel_method, sizeof(rep->voxel_method), "%s", est.voxel_method);
-	thaw_log_info("voxelized: %u ice particles on a %dx%dx%d lattice, h = %.4g m (%s)",
-	              r.ice->count, r.ice->dims[0], r.ice->dims[1], r.ice->dims[2], r.ice->h,
-	              rep->voxel_method);
-	thaw_log_verbose("memory: about %.1f MiB (lattice %.1f, image %.1f, water %.1f)",
-	                 MIB(est.total_bytes), MIB(est.lattice_bytes), MIB(est.image_bytes),
-	                 MIB(est.water_bytes));
-	if ((s->water.enabled && (st = run_open_water(&r, err))) || (st = make_dir(s, err)) ||
-	    (st = run_open_backends(&r, desc->device, desc->tracer, rep, err)))
-		goto out;
-	rep->particles_initial = r.ice->count;
-	r.rgb = malloc((size_t)s->render.width * s->render.height * 3);
 	per_frame = calloc((size_t)frames * THAW_STAGE_COUNT, sizeof(double));
-	if (!r.rgb || !per_frame) {
+	if (!per_frame) {
 		st = thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
 		goto out;
 	}
@@ -150,107 +279,20 @@ enum thaw_status thaw_run(const struct thaw_run_desc *desc, struct thaw_run_repo
 	rep->setup_ms = thaw_now_ms() - t_setup;
 	thaw_log_verbose("set-up: %.1f ms", rep->setup_ms);
 
-	struct thaw_thermal_params tp = thaw_scene_thermal_params(s);
-	const int steps = s->simulation.steps_per_frame;
-	struct thaw_thermal_totals totals = {0};
-	struct thaw_water_stats ws = {0};
+	/* Frame 0 shows the initial state; each later one follows
+	 * steps_per_frame time steps. */
+	struct sim m = {.tp = thaw_scene_thermal_params(s)};
 	double t_start = thaw_now_ms();
 	for (int f = 0; f < frames; f++) {
 		double *ms = per_frame + (size_t)f * THAW_STAGE_COUNT;
-		struct thaw_trace_frame fr = {0};
-		/* Frame 0 shows the initial state; each later frame follows
-		 * steps_per_frame thermal steps.  The water stage follows each
-		 * one (thesis 3: every time step runs heat, phase change, virtual
-		 * water and particle motion), so virtual water runs down the ice
-		 * a cell per step and drips as it arrives, not a cell per frame. */
-		struct thaw_water_stats frame_ws = {.particles = ws.particles};
-		for (int step = 0; f > 0 && step < steps; step++) {
-			double t0 = thaw_now_ms();
-			st = r.physics->thermal_step(&r, &tp, &totals, err);
-			if (st) {
-				/* A refused time step is the scene's fault: name it. */
-				if (st == THAW_ERR_RANGE && err && !err->file[0])
-					snprintf(err->file, sizeof(err->file), "%.*s", (int)sizeof(err->file) - 1, s->path);
-				goto out;
-			}
-			tp.first_step++;
-			double tw = thaw_now_ms();
-			ms[THAW_STAGE_THERMAL] += tw - t0;
-			if (!r.water)
-				continue;
-			st = r.physics->water_step(&r, tp.dt, &ws, err);
-			if (st)
-				goto out;
-			ms[THAW_STAGE_WATER] += thaw_now_ms() - tw;
-			frame_ws.particles = ws.particles;
-			frame_ws.substeps += ws.substeps;
-			frame_ws.sph_time += ws.sph_time;
-			frame_ws.coasted += ws.coasted;
-			frame_ws.neighbour_ms += ws.neighbour_ms;
-			frame_ws.sph_ms += ws.sph_ms + ws.coast_ms;
-		}
-		st = r.physics->geometry(&r, &fr, ms, err);
-		if (st)
+		if ((f > 0 && (st = simulate(&r, &m, ms, err))) ||
+		    (st = draw(&r, &m, f, ms, stats, rep, err)))
 			goto out;
-		double t3 = thaw_now_ms();
-		st = r.tracer_ops->render(&r, &fr, err);
-		if (st)
-			goto out;
-		double t4 = thaw_now_ms();
-		ms[THAW_STAGE_TRACE] = t4 - t3;
-		if (s->output.write_png) {
-			char path[1400];
-			snprintf(path, sizeof(path), "%s/%s%04d.png", s->output.dir, s->output.prefix, f);
-			if ((st = thaw_image_write_png(path, s->render.width, s->render.height, r.rgb, err)))
-				goto out;
-		}
-		ms[THAW_STAGE_OUTPUT] = thaw_now_ms() - t4;
-		uint32_t alive = r.ice->count - totals.removed;
-		if (f == 0)
-			rep->triangles_first = fr.tri_count;
-		rep->triangles_last = fr.tri_count;
-		rep->particles_final = alive;
-		rep->water_particles_last = ws.particles;
-		rep->frames = f + 1;
-		if (stats) {
-			struct thaw_stats_frame sf = {
-				.frame = f,
-				.sim_time = (double)f * s->simulation.steps_per_frame * s->simulation.dt,
-				.particles = alive,
-				.triangles = fr.tri_count,
-				.heat_in_air = totals.heat_in_air,
-				.heat_in_photons = totals.heat_in_photons,
-				.water_particles = ws.particles,
-				.sph_substeps = frame_ws.substeps,
-				.sph_time = frame_ws.sph_time,
-				.coasted = frame_ws.coasted,
-				.sph_ms = frame_ws.neighbour_ms + frame_ws.sph_ms,
-				.thermal_ran = totals.ran_mask,
-				.water_ran = r.water != NULL && f > 0,
-				.ms = ms,
-			};
-			if ((st = thaw_stats_write(stats, &sf, err)))
-				goto out;
-		}
 		if (desc->progress)
 			progress(f + 1, frames, t_start);
 	}
-
-	double *col = malloc(((size_t)rep->frames + 1) * sizeof(double));
-	if (!col) {
-		st = thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+	if ((st = stage_times(rep, per_frame, err)))
 		goto out;
-	}
-	for (int k = 0; k < THAW_STAGE_COUNT; k++) {
-		int n = rep->frames;
-		for (int f = 0; f < n; f++) {
-			col[f] = per_frame[(size_t)f * THAW_STAGE_COUNT + k];
-			rep->stage_ms[k] += col[f];
-		}
-		qsort(col, (size_t)n, sizeof(double), cmp_double);
-		rep->stage_median_ms[k] = n ? (n % 2 ? col[n / 2] : 0.5 * (col[n / 2 - 1] + col[n / 2])) : 0;
-	}
-	free(col);
 	st = stats ? thaw_stats_close(stats, err) : THAW_OK;
 	stats = NULL;
 out:
