@@ -13,7 +13,7 @@
 /* Thesis 4.1.1 (and 5.5 for spheres): one Morton code per primitive,
  * paired with its index. */
 __kernel void bvh_morton(__global const float *prims, uint n, uint kind, struct thaw_bvh_quant q,
-                         __global uint *keys, __global uint *vals)
+			 __global uint *keys, __global uint *vals)
 {
 	uint i = get_global_id(0);
 	if (i >= n)
@@ -25,7 +25,7 @@ __kernel void bvh_morton(__global const float *prims, uint n, uint kind, struct 
 /* Per-work-item digit counts of its THAW_BVH_SORT_ITEMS consecutive keys,
  * column lid of cnt[digit][lid]. */
 static void radix_local_count(__global const uint *keys, uint n, uint shift, uint base, uint lid,
-                              __local uint *cnt)
+			      __local uint *cnt)
 {
 	for (uint d = 0; d < THAW_BVH_RADIX; d++)
 		cnt[d * THAW_BVH_SORT_WG + lid] = 0;
@@ -41,8 +41,8 @@ static void radix_local_count(__global const uint *keys, uint n, uint shift, uin
  * digit-major (hist[d * blocks + block]) so that one exclusive scan of the
  * whole array (step 2, cl/scan.cl) gives every (digit, block) its first
  * output position. */
-__kernel __attribute__((reqd_work_group_size(THAW_BVH_SORT_WG, 1, 1)))
-void bvh_radix_count(__global const uint *keys, uint n, uint shift, __global uint *hist)
+__kernel __attribute__((reqd_work_group_size(THAW_BVH_SORT_WG, 1, 1))) void
+bvh_radix_count(__global const uint *keys, uint n, uint shift, __global uint *hist)
 {
 	__local uint cnt[THAW_BVH_RADIX * THAW_BVH_SORT_WG];
 	uint lid = get_local_id(0), blk = get_group_id(0);
@@ -59,9 +59,9 @@ void bvh_radix_count(__global const uint *keys, uint n, uint shift, __global uin
 /* Thesis 4.1.2, radix pass step 3: stable scatter.  Each work-item's keys
  * land after those of the blocks and work-items before it with the same
  * digit, in their input order. */
-__kernel __attribute__((reqd_work_group_size(THAW_BVH_SORT_WG, 1, 1)))
-void bvh_radix_scatter(__global const uint *keys, __global const uint *vals, uint n, uint shift,
-                       __global const uint *hist, __global uint *keys_out, __global uint *vals_out)
+__kernel __attribute__((reqd_work_group_size(THAW_BVH_SORT_WG, 1, 1))) void
+bvh_radix_scatter(__global const uint *keys, __global const uint *vals, uint n, uint shift,
+		  __global const uint *hist, __global uint *keys_out, __global uint *vals_out)
 {
 	__local uint cnt[THAW_BVH_RADIX * THAW_BVH_SORT_WG];
 	uint lid = get_local_id(0), blk = get_group_id(0);
@@ -93,8 +93,8 @@ void bvh_radix_scatter(__global const uint *keys, __global const uint *vals, uin
 /* Thesis 4.1.3-4.1.5 by Karras 2012: internal node i from the prefix
  * lengths δ of the sorted codes, independently of every other node. */
 __kernel void bvh_hierarchy(__global const uint *keys, __global const uint *vals, uint n,
-                            __global struct thaw_bvh_node *nodes, __global int *parent,
-                            __global uint *visits)
+			    __global struct thaw_bvh_node *nodes, __global int *parent,
+			    __global uint *visits)
 {
 	uint i = get_global_id(0);
 	if (i + 1 >= n)
@@ -105,8 +105,8 @@ __kernel void bvh_hierarchy(__global const uint *keys, __global const uint *vals
 /* Bounds bottom-up from each leaf position; the second arrival at a node
  * merges its children (atomic visit counters armed by bvh_hierarchy). */
 __kernel void bvh_bounds(__global const float *prims, uint n, uint kind,
-                         __global struct thaw_bvh_node *nodes, __global const int *parent,
-                         __global uint *visits)
+			 __global struct thaw_bvh_node *nodes, __global const int *parent,
+			 __global uint *visits)
 {
 	uint pos = get_global_id(0);
 	if (pos >= n)

@@ -10,8 +10,8 @@
 
 /* Runs of `items` elements per work-item, one work-group per
  * THAW_SCAN_WG * items of a; the group's total goes to sums[group]. */
-__kernel __attribute__((reqd_work_group_size(THAW_SCAN_WG, 1, 1)))
-void scan_block(__global uint *a, uint n, uint items, __global uint *sums)
+__kernel __attribute__((reqd_work_group_size(THAW_SCAN_WG, 1, 1))) void
+scan_block(__global uint *a, uint n, uint items, __global uint *sums)
 {
 	__local uint t[THAW_SCAN_WG];
 	uint lid = get_local_id(0), grp = get_group_id(0);

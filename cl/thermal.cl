@@ -21,10 +21,10 @@
 /* Eqs. 3.5-3.7 and the 3D-DDA: photon p of one source finds its particle.
  * Hits are integers, so the atomic order cannot change the sum; each group
  * adds its count to counts[slot] once, for the energy account. */
-__kernel __attribute__((reqd_work_group_size(THAW_LOCAL_SIZE, 1, 1)))
-void thermal_photons(uint photons, struct thaw_photon_source src, struct thaw_photon_grid grid,
-                     __global const int *cell, __global const uchar *alive,
-                     __global uint *hits, __global uint *counts, uint slot)
+__kernel __attribute__((reqd_work_group_size(THAW_LOCAL_SIZE, 1, 1))) void
+thermal_photons(uint photons, struct thaw_photon_source src, struct thaw_photon_grid grid,
+		__global const int *cell, __global const uchar *alive, __global uint *hits,
+		__global uint *counts, uint slot)
 {
 	__local uint group_hits;
 	uint p = get_global_id(0);
@@ -61,20 +61,19 @@ __kernel void thermal_deposit(uint count, float e_p, __global uint *hits, __glob
 /* Eqs. 3.1-3.3: this substep's heat of every live particle, from the old
  * temperatures; the air part is summed per group into a two-float
  * accumulator that the host reads at the end of the call. */
-__kernel __attribute__((reqd_work_group_size(THAW_LOCAL_SIZE, 1, 1)))
-void thermal_gather(uint count, struct thaw_thermal_k k,
-                    __constant struct thaw_thermal_offset *offs, __global const int *ijk,
-                    __global const int *cell, __global int *nbr,
-                    __global const float *temperature, __global const float *latent,
-                    __global const uchar *alive, __global float *photon_q, __global float *q,
-                    __global float *air_acc)
+__kernel __attribute__((reqd_work_group_size(THAW_LOCAL_SIZE, 1, 1))) void
+thermal_gather(uint count, struct thaw_thermal_k k, __constant struct thaw_thermal_offset *offs,
+	       __global const int *ijk, __global const int *cell, __global int *nbr,
+	       __global const float *temperature, __global const float *latent,
+	       __global const uchar *alive, __global float *photon_q, __global float *q,
+	       __global float *air_acc)
 {
 	__local float air_sum[THAW_LOCAL_SIZE];
 	uint i = get_global_id(0), l = get_local_id(0);
 	float air = 0.0f;
 	if (i < count && alive[i])
 		q[i] = thaw_thermal_gather(&k, offs, i, ijk, cell, nbr, temperature, latent, alive,
-		                           photon_q, &air);
+					   photon_q, &air);
 	air_sum[l] = air;
 	barrier(CLK_LOCAL_MEM_FENCE);
 	for (uint s = THAW_LOCAL_SIZE / 2; s > 0; s >>= 1) {
@@ -93,8 +92,8 @@ void thermal_gather(uint count, struct thaw_thermal_k k,
 
 /* Eqs. 3.4, 3.8-3.10 and thesis 3.3 step 2: apply, carry, remove. */
 __kernel void thermal_apply(uint count, struct thaw_thermal_k k, __global const float *q,
-                            __global float *carry, __global float *temperature,
-                            __global float *latent, __global float *water, __global uchar *alive)
+			    __global float *carry, __global float *temperature,
+			    __global float *latent, __global float *water, __global uchar *alive)
 {
 	uint i = get_global_id(0);
 	if (i >= count || !alive[i])
@@ -113,12 +112,12 @@ __kernel void thermal_neighbours(uint count, __global int *nbr, __global const u
 
 /* Totals of one call (heat balance of Eqs. 3.4 and 3.8, removals, the heat
  * still carried): one partial sum per work-group, added up in double. */
-__kernel __attribute__((reqd_work_group_size(THAW_LOCAL_SIZE, 1, 1)))
-void thermal_tally(uint count, struct thaw_thermal_k k, __global const float *t0,
-                   __global const float *e0, __global const uchar *alive0,
-                   __global const float *temperature, __global const float *latent,
-                   __global const float *water, __global const uchar *alive,
-                   __global const float *carry, __global struct thaw_thermal_partial *out)
+__kernel __attribute__((reqd_work_group_size(THAW_LOCAL_SIZE, 1, 1))) void
+thermal_tally(uint count, struct thaw_thermal_k k, __global const float *t0,
+	      __global const float *e0, __global const uchar *alive0,
+	      __global const float *temperature, __global const float *latent,
+	      __global const float *water, __global const uchar *alive, __global const float *carry,
+	      __global struct thaw_thermal_partial *out)
 {
 	__local float heat[THAW_LOCAL_SIZE], wet[THAW_LOCAL_SIZE], rest[THAW_LOCAL_SIZE];
 	__local uint gone[THAW_LOCAL_SIZE];
@@ -126,7 +125,7 @@ void thermal_tally(uint count, struct thaw_thermal_k k, __global const float *t0
 	struct thaw_thermal_partial p = {0.0f, 0.0f, 0.0f, 0u};
 	if (i < count)
 		p = thaw_thermal_tally_particle(&k, t0[i], e0[i], alive0[i], temperature[i],
-		                                latent[i], water[i], alive[i], carry[i]);
+						latent[i], water[i], alive[i], carry[i]);
 	heat[l] = p.heat;
 	wet[l] = p.water;
 	rest[l] = p.residual;

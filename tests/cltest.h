@@ -15,8 +15,8 @@
 #ifndef THAW_CLTEST_H
 #define THAW_CLTEST_H
 
-#include "thaw/clctx.h"
 #include "testutil.h"
+#include "thaw/clctx.h"
 
 static inline struct thaw_cl *thaw_test_cl(void)
 {

@@ -9,7 +9,7 @@
 #include "thaw/import.h"
 
 static struct thaw_mesh *fixture_load_model(const char *dir, const char *name,
-                                            struct thaw_mesh_report *r)
+					    struct thaw_mesh_report *r)
 {
 	char path[2048];
 	struct thaw_error err = {0};

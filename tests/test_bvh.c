@@ -113,7 +113,7 @@ static void prim_box(const float *v, uint32_t kind, uint32_t i, thaw_f3 *l, thaw
 }
 
 static void child_box(const struct thaw_bvh_node *nodes, const float *v, uint32_t kind, int32_t c,
-                      thaw_f3 *l, thaw_f3 *h)
+		      thaw_f3 *l, thaw_f3 *h)
 {
 	if (c < 0) {
 		prim_box(v, kind, (uint32_t)~c, l, h);
@@ -131,7 +131,7 @@ static void child_box(const struct thaw_bvh_node *nodes, const float *v, uint32_
  * 4.1.3 cut.  Returns 1 if all held.
  */
 static int check_tree_of(const struct thaw_bvh_node *nodes, const float *v, uint32_t kind,
-                         uint32_t n, const float lo[3], const float hi[3])
+			 uint32_t n, const float lo[3], const float hi[3])
 {
 	int fails = thaw_test_failures;
 	if (n <= 1) {
@@ -189,7 +189,7 @@ static int check_tree_of(const struct thaw_bvh_node *nodes, const float *v, uint
 		box_bad += !box_inside(cl[0], ch[0], nd->bmin, nd->bmax);
 		box_bad += !box_inside(cl[1], ch[1], nd->bmin, nd->bmax);
 		box_bad += !box_equal(nd->bmin, nd->bmax, thaw_bvh_min3(cl[0], cl[1]),
-		                      thaw_bvh_max3(ch[0], ch[1]));
+				      thaw_bvh_max3(ch[0], ch[1]));
 		stack[sp++] = c[1];
 		stack[sp++] = c[0];
 	}
@@ -205,7 +205,7 @@ static int check_tree_of(const struct thaw_bvh_node *nodes, const float *v, uint
 }
 
 static int check_tree(const struct thaw_bvh_node *nodes, const float *v, uint32_t n,
-                      const float lo[3], const float hi[3])
+		      const float lo[3], const float hi[3])
 {
 	return check_tree_of(nodes, v, THAW_BVH_PRIM_TRI, n, lo, hi);
 }
@@ -232,8 +232,8 @@ static void test_morton(void)
 	CHECK(thaw_bvh_quantize(7.0f, q.lo[2], q.scale[2]) == 0);
 
 	/* One triangle whose box centre is (0, 1, 2): cells (512, 256, 0). */
-	float tri[THAW_BVH_TRI_FLOATS] = {-0.5f, 0, 2, 0, 0, 1, 0.5f, 2, 2, 0, 0, 1,
-	                                  0,     1, 2, 0, 0, 1};
+	float tri[THAW_BVH_TRI_FLOATS] = {-0.5f, 0, 2, 0, 0, 1, 0.5f, 2, 2,
+					  0,	 0, 1, 0, 1, 2, 0,    0, 1};
 	CHECK(thaw_bvh_tri_morton(tri, 0, q) == thaw_bvh_morton3(512, 256, 0));
 }
 
@@ -377,7 +377,7 @@ static void probe_init(void)
  * d normalised) if it ends on `want` (THAW_TRACE_END_ICE or _WATER), 0 on
  * the sky, -1 if the probe failed or the ray ended anywhere else. */
 static int probe(const struct thaw_trace_frame *f, const float o[3], const float d[3], int want,
-                 float *t)
+		 float *t)
 {
 	static struct thaw_trace_ray_log lg;
 	struct thaw_error err = {0};
@@ -395,21 +395,21 @@ static int probe(const struct thaw_trace_frame *f, const float o[3], const float
 }
 
 static struct thaw_trace_frame tri_frame(const float *v, uint32_t n,
-                                         const struct thaw_bvh_node *nodes)
+					 const struct thaw_bvh_node *nodes)
 {
 	return (struct thaw_trace_frame){.verts_host = v,
-	                                 .nodes_host = nodes,
-	                                 .tri_count = n,
-	                                 .node_count = thaw_bvh_node_count(n)};
+					 .nodes_host = nodes,
+					 .tri_count = n,
+					 .node_count = thaw_bvh_node_count(n)};
 }
 
 static struct thaw_trace_frame sphere_frame(const float *s, uint32_t n,
-                                            const struct thaw_bvh_node *nodes)
+					    const struct thaw_bvh_node *nodes)
 {
 	return (struct thaw_trace_frame){.spheres_host = s,
-	                                 .sphere_nodes_host = nodes,
-	                                 .sphere_count = n,
-	                                 .sphere_node_count = thaw_bvh_node_count(n)};
+					 .sphere_nodes_host = nodes,
+					 .sphere_count = n,
+					 .sphere_node_count = thaw_bvh_node_count(n)};
 }
 
 /*
@@ -563,7 +563,7 @@ static void sphere_bounds(const float *s, uint32_t n, float lo[3], float hi[3])
 }
 
 static struct thaw_bvh_node *build_spheres(const float *s, uint32_t n, const float lo[3],
-                                           const float hi[3])
+					   const float hi[3])
 {
 	uint32_t nn = thaw_bvh_node_count(n);
 	struct thaw_bvh_node *nodes = calloc(nn ? nn : 1, sizeof(*nodes));

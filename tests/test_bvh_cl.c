@@ -70,7 +70,7 @@ static cl_mem upload(struct ctx *x, const void *data, size_t bytes)
 {
 	cl_int rc;
 	cl_mem m = clCreateBuffer(x->c, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, bytes,
-	                          (void *)data, &rc);
+				  (void *)data, &rc);
 	CHECK(rc == CL_SUCCESS);
 	return m;
 }
@@ -92,13 +92,13 @@ static void compare_build(struct ctx *x, uint32_t n, uint32_t centres)
 	cl_mem nm = upload(x, got, (nn + 1) * sizeof(*got));
 	CHECK(thaw_bvh_cl_build(x->bc, vm, n, lo, hi, nm, &err) == THAW_OK);
 	CHECK(clEnqueueReadBuffer(x->q, nm, CL_TRUE, 0, (nn + 1) * sizeof(*got), got, 0, NULL,
-	                          NULL) == CL_SUCCESS);
+				  NULL) == CL_SUCCESS);
 	uint32_t diff = 0;
 	for (uint32_t i = 0; i < nn; i++)
 		diff += memcmp(&ref[i], &got[i], sizeof(*got)) != 0;
 	if (diff)
 		fprintf(stderr, "n = %u (centres %u): %u of %u nodes differ\n", n, centres, diff,
-		        nn);
+			nn);
 	CHECK(diff == 0);
 	struct thaw_bvh_node sentinel;
 	memset(&sentinel, 0xa5, sizeof(sentinel));
@@ -119,7 +119,7 @@ static void compare_sort(struct ctx *x, uint32_t n, int kind)
 			k[i] = 0x2aaaaaaau; /* all equal */
 		else if (kind == 1)
 			k[i] = i * 2654435761u; /* odd multiplier: a permutation, all distinct */
-		else /* 128 distinct values: long runs of ties */
+		else				/* 128 distinct values: long runs of ties */
 			k[i] = (uint32_t)(frand() * 16) << 28 | (uint32_t)(frand() * 8) << 9;
 		v[i] = i;
 	}
@@ -175,7 +175,7 @@ struct pending {
 };
 
 static void enqueue_build(struct ctx *x, struct pending *p, int spheres, uint32_t n,
-                          uint32_t centres)
+			  uint32_t centres)
 {
 	const float lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
 	struct thaw_error err = {0};
@@ -188,18 +188,18 @@ static void enqueue_build(struct ctx *x, struct pending *p, int spheres, uint32_
 	memset(p->got, 0xa5, (p->nn + 1) * sizeof(*p->got));
 	size_t floats = spheres ? 4 : THAW_BVH_TRI_FLOATS;
 	CHECK((spheres ? thaw_bvh_build_spheres_ref(p->prims, n, lo, hi, p->ref, &err)
-	               : thaw_bvh_build_ref(p->prims, n, lo, hi, p->ref, &err)) == THAW_OK);
+		       : thaw_bvh_build_ref(p->prims, n, lo, hi, p->ref, &err)) == THAW_OK);
 	p->pm = upload(x, p->prims, (size_t)n * floats * sizeof(float) + sizeof(float));
 	p->nm = upload(x, p->got, (p->nn + 1) * sizeof(*p->got));
 	CHECK((spheres ? thaw_bvh_cl_build_spheres(x->bc, p->pm, n, lo, hi, p->nm, &err)
-	               : thaw_bvh_cl_build(x->bc, p->pm, n, lo, hi, p->nm, &err)) == THAW_OK);
+		       : thaw_bvh_cl_build(x->bc, p->pm, n, lo, hi, p->nm, &err)) == THAW_OK);
 }
 
 /* Read back and compare bit for bit; frees everything. */
 static void finish_build(struct ctx *x, struct pending *p)
 {
-	CHECK(clEnqueueReadBuffer(x->q, p->nm, CL_TRUE, 0, (p->nn + 1) * sizeof(*p->got), p->got,
-	                          0, NULL, NULL) == CL_SUCCESS);
+	CHECK(clEnqueueReadBuffer(x->q, p->nm, CL_TRUE, 0, (p->nn + 1) * sizeof(*p->got), p->got, 0,
+				  NULL, NULL) == CL_SUCCESS);
 	uint32_t diff = 0;
 	for (uint32_t i = 0; i < p->nn; i++)
 		diff += memcmp(&p->ref[i], &p->got[i], sizeof(*p->got)) != 0;

@@ -20,7 +20,7 @@
  * few silhouette pixels by a whole step and shaded pixels by 1-2 8-bit
  * levels.  A wrong stage moves thousands of pixels by far more. */
 #define GOLDEN_MAX_MEAN 0.25  /* mean |difference| per channel, 8-bit levels */
-#define GOLDEN_MAX_BAD 0.002  /* fraction of channels off by more than 16 */
+#define GOLDEN_MAX_BAD	0.002 /* fraction of channels off by more than 16 */
 /* Seen here, llvmpipe against the reference it made: max 1, mean 0.0000.
  * One voxel less across the cube (resolution 30) gives mean 0.48 and 1 %
  * of channels off by more than 16: caught. */
@@ -28,16 +28,17 @@
  * ~1e-6 relative in temperature and latent heat, which can flip a marching
  * cubes vertex by a hair, not the image. */
 #define CL_REF_MAX_MEAN 0.5
-#define CL_REF_MAX_BAD 0.005
+#define CL_REF_MAX_BAD	0.005
 
 static int run_scene(struct thaw_scene *s, enum thaw_device dev, const char *dir, int frames,
-                     struct thaw_run_report *rep)
+		     struct thaw_run_report *rep)
 {
 	char set[1200];
 	struct thaw_error err = {0};
 	snprintf(set, sizeof(set), "output.dir=%s", dir);
 	CHECK(thaw_scene_set(s, set, &err) == THAW_OK);
-	struct thaw_run_desc d = {.scene = s, .device = dev, .tracer = THAW_TRACER_GL, .frames = frames};
+	struct thaw_run_desc d = {
+		.scene = s, .device = dev, .tracer = THAW_TRACER_GL, .frames = frames};
 	enum thaw_status st = thaw_run(&d, rep, &err);
 	if (st == THAW_ERR_NO_DEVICE)
 		SKIP("%s", err.message);
@@ -78,7 +79,7 @@ static void write_diff(const char *path, const uint8_t *a, const uint8_t *b, int
 }
 
 static int compare(const char *what, const uint8_t *a, const uint8_t *b, int w, int h,
-                   double max_mean, double max_bad, const char *diff_path)
+		   double max_mean, double max_bad, const char *diff_path)
 {
 	int mx;
 	double mean;
@@ -129,7 +130,8 @@ int main(void)
 		if (a && b) {
 			char diff[2100];
 			snprintf(diff, sizeof(diff), "%s/diff_cl_ref_%04d.png", build, f);
-			CHECK(compare("cl vs ref", a, b, w, h, CL_REF_MAX_MEAN, CL_REF_MAX_BAD, diff));
+			CHECK(compare("cl vs ref", a, b, w, h, CL_REF_MAX_MEAN, CL_REF_MAX_BAD,
+				      diff));
 		}
 		free(a);
 		free(b);
@@ -164,7 +166,8 @@ int main(void)
 	uint8_t *out = load(path, &w, &h);
 	CHECK(out != NULL);
 	if (access(ref_path, F_OK) != 0) {
-		fprintf(stderr, "no reference %s: bless it with\n  cp %s %s\n", ref_path, path, ref_path);
+		fprintf(stderr, "no reference %s: bless it with\n  cp %s %s\n", ref_path, path,
+			ref_path);
 		CHECK(!"golden reference missing");
 	} else if (out) {
 		uint8_t *gold = load(ref_path, &w2, &h2);
@@ -172,7 +175,8 @@ int main(void)
 		if (gold && w == w2 && h == h2) {
 			char diff[2100];
 			snprintf(diff, sizeof(diff), "%s/diff_golden_0000.png", build);
-			int ok = compare("golden", out, gold, w, h, GOLDEN_MAX_MEAN, GOLDEN_MAX_BAD, diff);
+			int ok = compare("golden", out, gold, w, h, GOLDEN_MAX_MEAN, GOLDEN_MAX_BAD,
+					 diff);
 			if (!ok)
 				fprintf(stderr, "output: %s, diff: %s\n", path, diff);
 			CHECK(ok);

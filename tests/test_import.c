@@ -105,7 +105,7 @@ static void test_bad_files(void)
 	for (size_t i = 0; i < sizeof(garbage) / sizeof(garbage[0]); i++) {
 		char path[256];
 		snprintf(path, sizeof(path), "/tmp/thaw_test_import_%ld_%zu.%s", (long)getpid(), i,
-		         garbage[i][0]);
+			 garbage[i][0]);
 		FILE *f = fopen(path, "wb");
 		CHECK(f != NULL);
 		if (!f)
@@ -130,7 +130,8 @@ static void test_analyze_small(void)
 	float pos[] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 1};
 	uint32_t one[] = {0, 1, 2};
 	uint32_t fin[] = {0, 1, 2, 1, 0, 3, 0, 1, 4}; /* edge 0-1 used three times */
-	struct thaw_mesh m = {.vertex_count = 5, .triangle_count = 1, .positions = pos, .indices = one};
+	struct thaw_mesh m = {
+		.vertex_count = 5, .triangle_count = 1, .positions = pos, .indices = one};
 	struct thaw_mesh_report r;
 
 	thaw_mesh_analyze(&m, &r);
@@ -200,8 +201,11 @@ static void test_scene_ice(void)
 
 	/* A 1 x 2 x 3 box turned 90° about z is 2 x 1 x 3, resting on y = 0.5. */
 	struct thaw_scene_ice box = {
-		.shape = THAW_SHAPE_BOX, .size = {1, 2, 3}, .translate = {1, 0.5f, -2},
-		.rotate_deg = {0, 0, 90}, .scale = 1,
+		.shape = THAW_SHAPE_BOX,
+		.size = {1, 2, 3},
+		.translate = {1, 0.5f, -2},
+		.rotate_deg = {0, 0, 90},
+		.scale = 1,
 	};
 	CHECK(thaw_import_scene_ice(&box, "test.json", &m, &r, &err) == THAW_OK);
 	if (m) {
@@ -224,7 +228,8 @@ static void test_scene_ice(void)
 		CHECK(r.closed);
 		CHECK_NEAR(r.bmax[0] - r.bmin[0], 0.3, POS_TOL);
 		CHECK_NEAR(r.bmin[1], 0.0, POS_TOL);
-		CHECK_NEAR(r.volume, 4.1219 * 0.15 * 0.15 * 0.15, 4.1219 * 0.003375 * VOLUME_REL_TOL);
+		CHECK_NEAR(r.volume, 4.1219 * 0.15 * 0.15 * 0.15,
+			   4.1219 * 0.003375 * VOLUME_REL_TOL);
 	}
 	thaw_mesh_free(m);
 

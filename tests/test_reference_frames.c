@@ -244,8 +244,8 @@ static int background(const struct thaw_scene *s, const struct cam *c, int x, in
 		double vis = blocked ? 1.0 - r->ice_transparency : 1.0;
 		for (int a = 0; a < 3; a++) {
 			double amb = 0.15 * 0.5 * (r->sky_top[a] + r->sky_bottom[a]);
-			col[a] =
-			    amb * alb[a] + vis * L->color[a] * L->intensity * (alb[a] * ndl + spec);
+			col[a] = amb * alb[a] +
+				 vis * L->color[a] * L->intensity * (alb[a] * ndl + spec);
 		}
 		*kind = blocked ? 2 : 1;
 	}
@@ -385,7 +385,7 @@ int main(void)
 	int no_gl = 0;
 	struct thaw_run_report rep = {0};
 	struct thaw_run_desc d = {
-	    .scene = s, .device = THAW_DEVICE_REF, .tracer = THAW_TRACER_GL, .frames = FRAMES};
+		.scene = s, .device = THAW_DEVICE_REF, .tracer = THAW_TRACER_GL, .frames = FRAMES};
 	enum thaw_status st = thaw_run(&d, &rep, &err);
 	if (st == THAW_ERR_NO_DEVICE) {
 		fprintf(stderr, "no GL (%s): checking the C tracer's frames\n", err.message);
@@ -455,11 +455,11 @@ int main(void)
 				n_in += known[i] && box_in[i];
 				outside += known[i] == 2 && !box_out[i];
 			}
-			fprintf(
-			    stderr,
-			    "frame 0: image ice %ld px, projected box %ld, box shrunk by %.2f h "
-			    "%ld, image ice outside the box %ld\n",
-			    fs.image_ice, n_out, BOX_INSET, n_in, outside);
+			fprintf(stderr,
+				"frame 0: image ice %ld px, projected box %ld, box shrunk by %.2f "
+				"h "
+				"%ld, image ice outside the box %ld\n",
+				fs.image_ice, n_out, BOX_INSET, n_in, outside);
 			CHECK(outside == 0);
 			CHECK(fs.image_ice <= n_out && fs.image_ice >= n_in);
 		} else {

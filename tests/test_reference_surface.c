@@ -212,9 +212,9 @@ struct lone_case {
 };
 
 static const struct lone_case lone_cases[] = {
-    {0.0, 0.0, 0, 1.125},     {0.027, 0.0, 0, 0.96428571}, {0.216, 0.0, 0, 0.5625},
-    {0.125, 0.001, 1, 0.875}, {0.0, 0.008, 1, 1.1875},	   {0.216, 0.064, 1, 1.03125},
-    {0.216, 0.216, 1, 1.125},
+	{0.0, 0.0, 0, 1.125},	  {0.027, 0.0, 0, 0.96428571}, {0.216, 0.0, 0, 0.5625},
+	{0.125, 0.001, 1, 0.875}, {0.0, 0.008, 1, 1.1875},     {0.216, 0.064, 1, 1.03125},
+	{0.216, 0.216, 1, 1.125},
 };
 
 static void test_lone_particle(void)
@@ -375,11 +375,11 @@ static void test_row(int wet)
 				CHECK_NEAR(got, want, POS_TOL);
 				worst = fmax(worst, fabs(got - want)), lines++;
 				if (a == 1 && s == 1)
-					fprintf(
-					    stderr,
-					    "row %s, particle %d (E %.2f), +y: expected %.6f h, "
-					    "got %.6f h\n",
-					    wet ? "wet" : "dry", j, e[j], want, got);
+					fprintf(stderr,
+						"row %s, particle %d (E %.2f), +y: expected %.6f "
+						"h, "
+						"got %.6f h\n",
+						wet ? "wet" : "dry", j, e[j], want, got);
 			}
 	fprintf(stderr, "row %s: %d grid lines, worst |error| %.2e h\n", wet ? "wet" : "dry", lines,
 		worst);

@@ -18,27 +18,27 @@
 #include <stdint.h>
 #include <stdlib.h>
 
+#include "testutil.h"
 #include "thaw/thermal.h"
 #include "thaw/voxel.h"
-#include "testutil.h"
 
 /* Material, SI, typed in rather than taken from the headers. */
-#define RHO_ICE 917.0      /* kg/m^3 */
-#define C_ICE 2090.0       /* J/(kg K) */
-#define L_ICE 333550.0     /* J/kg */
-#define K_ICE 2.22         /* W/(m K): the stage's default for ice */
-#define K_WATER 0.56       /* W/(m K): the stage's default for water */
-#define RHO_WATER 999.84   /* kg/m^3, at 0 °C */
-#define C_WATER 4186.0     /* J/(kg K) */
-#define SIGMA 5.670374419e-8 /* W/(m^2 K^4), Stefan-Boltzmann, CODATA 2018 */
-#define T_MELT 273.15      /* K */
-#define PI 3.14159265358979323846
+#define RHO_ICE	  917.0		 /* kg/m^3 */
+#define C_ICE	  2090.0	 /* J/(kg K) */
+#define L_ICE	  333550.0	 /* J/kg */
+#define K_ICE	  2.22		 /* W/(m K): the stage's default for ice */
+#define K_WATER	  0.56		 /* W/(m K): the stage's default for water */
+#define RHO_WATER 999.84	 /* kg/m^3, at 0 °C */
+#define C_WATER	  4186.0	 /* J/(kg K) */
+#define SIGMA	  5.670374419e-8 /* W/(m^2 K^4), Stefan-Boltzmann, CODATA 2018 */
+#define T_MELT	  273.15	 /* K */
+#define PI	  3.14159265358979323846
 
 #define H 1e-3 /* m: a 1 mm voxel */
 /* Heat capacity and latent heat of one particle: C = rho c h^3 =
  * 1.916530e-3 J/K, E_total = rho L h^3 = 0.30586535 J (Eq. 3.9). */
 #define HEAT_CAP (RHO_ICE * C_ICE * H * H * H)
-#define E_TOTAL (RHO_ICE * L_ICE * H * H * H)
+#define E_TOTAL	 (RHO_ICE * L_ICE * H * H * H)
 
 /* Float spacing of a temperature in [128, 256) K. */
 #define ULP_T_LOW (1.0 / 65536.0)
@@ -67,7 +67,7 @@ static struct thaw_ice *block(int nx, int ny, int nz, const uint8_t *fill, float
 {
 	struct thaw_ice *ice = NULL;
 	CHECK(thaw_ice_from_cells((const int32_t[3]){nx, ny, nz}, NULL, (float)H, fill, t, &ice,
-	                          NULL) == THAW_OK);
+				  NULL) == THAW_OK);
 	if (ice) {
 		/* The derivations below use these; say so, not assume it. */
 		CHECK(ice->density == (float)RHO_ICE && ice->heat_capacity == (float)C_ICE &&
@@ -80,8 +80,8 @@ static struct thaw_ice *block(int nx, int ny, int nz, const uint8_t *fill, float
  * capacity at the stage's defaults, the values typed in above. */
 static struct thaw_thermal_params still(enum thaw_conduction model, float dt)
 {
-	return (struct thaw_thermal_params){.dt = dt, .air_temperature = 263.15f, .air_h = 0.0f,
-	                                    .conduction = model};
+	return (struct thaw_thermal_params){
+		.dt = dt, .air_temperature = 263.15f, .air_h = 0.0f, .conduction = model};
 }
 
 /* The thesis model's "conductivity" of water: Eq. 3.1 gives dT/dt with
@@ -129,9 +129,9 @@ static double thesis_k_water(void)
  * P_i.  The difference is the heat the thesis model creates at a phase
  * boundary (validation.md section 5).
  */
-#define ROD_N 6
-#define ROD_COLD 100.0 /* K */
-#define ROD_R (1.0 - 1e-5)
+#define ROD_N	  6
+#define ROD_COLD  100.0 /* K */
+#define ROD_R	  (1.0 - 1e-5)
 #define ROD_STEPS 4000 /* the slowest mode decays by e^-0.02 a step (thesis) */
 
 static void rod_hold(struct thaw_ice *ice)
@@ -182,8 +182,10 @@ static void test_rod(void)
 	double t[ROD_N], p_cold = 0.0, p_res = 0.0;
 
 	rod_run(THAW_CONDUCTION_SPH, t, &p_cold, &p_res);
-	fprintf(stderr, "rod, SPH: P = %.6e W into the cold end, %.6e W out of the water "
-	        "(closed form %.6e), interface %.4f K\n", p_cold, p_res, pw, t_if);
+	fprintf(stderr,
+		"rod, SPH: P = %.6e W into the cold end, %.6e W out of the water "
+		"(closed form %.6e), interface %.4f K\n",
+		p_cold, p_res, pw, t_if);
 	for (int j = 1; j < ROD_N; j++) {
 		double want = t_if - pw * (j - 0.5) * H / (K_ICE * a);
 		fprintf(stderr, "  T_%d = %.5f K (closed form %.5f)\n", j, t[j], want);
@@ -204,8 +206,10 @@ static void test_rod(void)
 		CHECK_NEAR(t[j], want, STEADY_T_TOL);
 	}
 	double p_res_want = w * k0t * (T_MELT - t[1]);
-	fprintf(stderr, "rod, thesis: P ice = %.6e W (closed form %.6e), reservoir %.6e W "
-	        "(closed form %.6e)\n", p_cold, p_ice, p_res, p_res_want);
+	fprintf(stderr,
+		"rod, thesis: P ice = %.6e W (closed form %.6e), reservoir %.6e W "
+		"(closed form %.6e)\n",
+		p_cold, p_ice, p_res, p_res_want);
 	CHECK_NEAR(p_cold, p_ice, FLUX_REL * p_ice);
 	CHECK_NEAR(p_res, p_res_want, FLUX_REL * p_res_want);
 }
@@ -223,7 +227,7 @@ static void test_rod(void)
  *        6.9281816e-4 J: each side uses its own phase.
  */
 #define PAIR_T_ICE 223.15 /* K */
-#define PAIR_DT 0.05f
+#define PAIR_DT	   0.05f
 
 static void pair_run(enum thaw_conduction model, double *q_ice, double *q_melt)
 {
@@ -255,7 +259,7 @@ static void test_pair(void)
 	double q = dt * H * k01 * dtemp;
 	pair_run(THAW_CONDUCTION_SPH, &q_ice, &q_melt);
 	fprintf(stderr, "pair, SPH: ice takes %.7e J, melting gives %.7e J (closed form %.7e)\n",
-	        q_ice, q_melt, q);
+		q_ice, q_melt, q);
 	CHECK_NEAR(q_ice, q, tol_t + STEP_REL * q);
 	CHECK_NEAR(q_melt, q, tol_e + STEP_REL * q);
 
@@ -263,8 +267,10 @@ static void test_pair(void)
 	double q0 = dt * w * K_ICE * dtemp;
 	double q1 = dt * w * (K_ICE + 0.5 * (thesis_k_water() - K_ICE)) * dtemp;
 	pair_run(THAW_CONDUCTION_THESIS, &q_ice, &q_melt);
-	fprintf(stderr, "pair, thesis: ice takes %.7e J (closed form %.7e), melting gives "
-	        "%.7e J (closed form %.7e)\n", q_ice, q0, q_melt, q1);
+	fprintf(stderr,
+		"pair, thesis: ice takes %.7e J (closed form %.7e), melting gives "
+		"%.7e J (closed form %.7e)\n",
+		q_ice, q0, q_melt, q1);
 	CHECK_NEAR(q_ice, q0, tol_t + STEP_REL * q0);
 	CHECK_NEAR(q_melt, q1, tol_e + STEP_REL * q1);
 }
@@ -312,11 +318,13 @@ static void test_sphere_power(void)
 	if (!ice)
 		return;
 	const double r = 0.4e-3, ts = 1200.0, eps = 0.85, dt = 0.5;
-	struct thaw_scene_source src = {.shape = THAW_SOURCE_SPHERE,
-	                                .center = {(float)(4.5 * H), (float)(4.5 * H),
-	                                           (float)(4.5 * H)},
-	                                .radius = (float)r, .temperature = (float)ts,
-	                                .emissivity = (float)eps, .photons = 20000};
+	struct thaw_scene_source src = {
+		.shape = THAW_SOURCE_SPHERE,
+		.center = {(float)(4.5 * H), (float)(4.5 * H), (float)(4.5 * H)},
+		.radius = (float)r,
+		.temperature = (float)ts,
+		.emissivity = (float)eps,
+		.photons = 20000};
 	struct thaw_thermal_params p = still(THAW_CONDUCTION_NONE, (float)dt);
 	p.sources = &src;
 	p.source_count = 1;
@@ -325,8 +333,8 @@ static void test_sphere_power(void)
 	/* the float radius is within 2^-24 of 0.4 mm, and r^2 within 2^-23 */
 	double e = eps * SIGMA * ts * ts * ts * ts * 4.0 * PI * r * r * dt;
 	double held = heat_held(ice, t0);
-	fprintf(stderr, "sphere: ice took %.6e J, closed form %.6e J (%u of %u photons)\n", held,
-	        e, (unsigned)tot.photons_absorbed, (unsigned)tot.photons_emitted);
+	fprintf(stderr, "sphere: ice took %.6e J, closed form %.6e J (%u of %u photons)\n", held, e,
+		(unsigned)tot.photons_absorbed, (unsigned)tot.photons_emitted);
 	CHECK(tot.photons_emitted > 19000 && tot.photons_absorbed == tot.photons_emitted);
 	CHECK_NEAR(tot.photon_emitted, e, PHOTON_REL * e);
 	CHECK_NEAR(tot.heat_in_photons, e, PHOTON_REL * e);
@@ -348,13 +356,14 @@ static void test_rectangle_power(void)
 	if (!ice)
 		return;
 	const double w = 5.0 * H, hgt = 3.0 * H, ts = 900.0, eps = 0.7, dt = 1.0;
-	struct thaw_scene_source src = {.shape = THAW_SOURCE_RECTANGLE,
-	                                .center = {(float)(4.0 * H), (float)(3.0 * H),
-	                                           (float)(4.0 * H)},
-	                                .normal = {1.0f, 0.0f, 0.0f},
-	                                .size = {(float)w, (float)hgt},
-	                                .temperature = (float)ts, .emissivity = (float)eps,
-	                                .photons = 6000};
+	struct thaw_scene_source src = {
+		.shape = THAW_SOURCE_RECTANGLE,
+		.center = {(float)(4.0 * H), (float)(3.0 * H), (float)(4.0 * H)},
+		.normal = {1.0f, 0.0f, 0.0f},
+		.size = {(float)w, (float)hgt},
+		.temperature = (float)ts,
+		.emissivity = (float)eps,
+		.photons = 6000};
 	struct thaw_thermal_params p = still(THAW_CONDUCTION_NONE, (float)dt);
 	p.sources = &src;
 	p.source_count = 1;
@@ -365,9 +374,10 @@ static void test_rectangle_power(void)
 	for (uint32_t i = 0; i < ice->count; i++)
 		if (ice->ijk[3 * i] <= 1)
 			behind += HEAT_CAP * ((double)ice->temperature[i] - t0);
-	fprintf(stderr, "rectangle: ice took %.6e J, closed form %.6e J, behind it %.3g J "
-	        "(%u of %u photons)\n", held, e, behind, (unsigned)tot.photons_absorbed,
-	        (unsigned)tot.photons_emitted);
+	fprintf(stderr,
+		"rectangle: ice took %.6e J, closed form %.6e J, behind it %.3g J "
+		"(%u of %u photons)\n",
+		held, e, behind, (unsigned)tot.photons_absorbed, (unsigned)tot.photons_emitted);
 	CHECK(tot.photons_emitted > 5900 && tot.photons_absorbed == tot.photons_emitted);
 	/* the float size rounds w and h by 2^-24 each */
 	CHECK_NEAR(tot.photon_emitted, e, PHOTON_REL * e);

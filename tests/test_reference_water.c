@@ -276,10 +276,10 @@ static void test_pair_forces(void)
 	struct thaw_ice *ice = fixture_block(1, 1, 1, 0, h, 263.15f);
 	struct thaw_water *w = NULL;
 	struct thaw_water_params par = {
-	    .particle_volume = h * h * h,
-	    .sound_speed = (float)A_C,
-	    .bounds_min = {-0.1f, -0.1f, -0.1f},
-	    .bounds_max = {0.1f, 0.1f, 0.1f},
+		.particle_volume = h * h * h,
+		.sound_speed = (float)A_C,
+		.bounds_min = {-0.1f, -0.1f, -0.1f},
+		.bounds_max = {0.1f, 0.1f, 0.1f},
 	};
 	CHECK_OK(thaw_water_create(ice, &par, &w, &err));
 	if (!w || !ice) {
@@ -436,10 +436,10 @@ static void test_floor_image(void)
 	float h = (float)A_DX;
 	struct thaw_water *w = NULL;
 	struct thaw_water_params par = {
-	    .particle_volume = h * h * h,
-	    .sound_speed = (float)A_C,
-	    .bounds_min = {-0.1f, -0.1f, -0.1f},
-	    .bounds_max = {0.1f, 0.1f, 0.1f},
+		.particle_volume = h * h * h,
+		.sound_speed = (float)A_C,
+		.bounds_min = {-0.1f, -0.1f, -0.1f},
+		.bounds_max = {0.1f, 0.1f, 0.1f},
 	};
 	CHECK_OK(thaw_water_create(NULL, &par, &w, &err));
 	if (!w)
@@ -527,12 +527,12 @@ static void test_floor_slide(void)
 	float dx = (float)SLIDE_DX;
 	struct thaw_water *w = NULL;
 	struct thaw_water_params par = {
-	    .particle_volume = dx * dx * dx,
-	    .sound_speed = (float)SLIDE_C,
-	    .bounds_min = {-0.05f, 0.0f, -0.005f},
-	    .bounds_max = {0.05f, 0.01f, 0.005f},
-	    .max_substeps = 100000,
-	    .flags = THAW_WATER_NO_COAST,
+		.particle_volume = dx * dx * dx,
+		.sound_speed = (float)SLIDE_C,
+		.bounds_min = {-0.05f, 0.0f, -0.005f},
+		.bounds_max = {0.05f, 0.01f, 0.005f},
+		.max_substeps = 100000,
+		.flags = THAW_WATER_NO_COAST,
 	};
 	CHECK_OK(thaw_water_create(NULL, &par, &w, &err));
 	if (!w)
@@ -610,15 +610,15 @@ static double tg_lambda(float viscosity, float alpha, float c, double t_end, dou
 	float dx = (float)TG_DX;
 	struct thaw_water *w = NULL;
 	struct thaw_water_params par = {
-	    .particle_volume = dx * dx * dx,
-	    .sound_speed = c,
-	    .viscosity = viscosity,
-	    .alpha = alpha,
-	    .gravity = 1e-6f, /* none to speak of (0 would mean 9.81) */
-	    .bounds_max = {(float)L, (float)(TG_NY * TG_DX), (float)L},
-	    .capacity = TG_N * TG_N * TG_NY,
-	    .max_substeps = 100000,
-	    .flags = THAW_WATER_NO_TENSION | THAW_WATER_SLIP_FLOOR | THAW_WATER_NO_COAST,
+		.particle_volume = dx * dx * dx,
+		.sound_speed = c,
+		.viscosity = viscosity,
+		.alpha = alpha,
+		.gravity = 1e-6f, /* none to speak of (0 would mean 9.81) */
+		.bounds_max = {(float)L, (float)(TG_NY * TG_DX), (float)L},
+		.capacity = TG_N * TG_N * TG_NY,
+		.max_substeps = 100000,
+		.flags = THAW_WATER_NO_TENSION | THAW_WATER_SLIP_FLOOR | THAW_WATER_NO_COAST,
 	};
 	CHECK_OK(thaw_water_create(NULL, &par, &w, &err));
 	if (!w)
@@ -657,8 +657,8 @@ static double tg_lambda(float viscosity, float alpha, float c, double t_end, dou
 	for (int call = 0; call <= TG_CALLS; call++) {
 		if (call) {
 			struct thaw_water_stats stats;
-			CHECK_OK(
-			    thaw_water_step_ref(NULL, w, (float)(t_end / TG_CALLS), &stats, &err));
+			CHECK_OK(thaw_water_step_ref(NULL, w, (float)(t_end / TG_CALLS), &stats,
+						     &err));
 			t += stats.sph_time;
 		}
 		double num = 0.0, den = 0.0;

@@ -56,7 +56,7 @@ static void test_twin(void)
 
 static void test_cl(struct thaw_cl *cl)
 {
-	const size_t sizes[] = {0,     1,     255,   256,   257,    1023,     16383,
+	const size_t sizes[] = {0,     1,     255,   256,   257,    1023,	16383,
 				16384, 16385, 65536, 70001, 262145, 4194304 + 3};
 	const size_t max_n = 4194304 + 3;
 	struct thaw_error err = {0};
@@ -75,14 +75,17 @@ static void test_cl(struct thaw_cl *cl)
 			fill(a, n, wrap, 11u + (uint32_t)s);
 			reference(a, want, n);
 			if (n)
-				rc = clEnqueueWriteBuffer(q, buf, CL_TRUE, 0, n * 4, a, 0, NULL, NULL);
+				rc = clEnqueueWriteBuffer(q, buf, CL_TRUE, 0, n * 4, a, 0, NULL,
+							  NULL);
 			CHECK_OK(thaw_cl_scan_enqueue(scan, buf, n, &err));
 			if (n)
-				rc |= clEnqueueReadBuffer(q, buf, CL_TRUE, 0, n * 4, got, 0, NULL, NULL);
+				rc |= clEnqueueReadBuffer(q, buf, CL_TRUE, 0, n * 4, got, 0, NULL,
+							  NULL);
 			CHECK(rc == CL_SUCCESS);
 			int same = n == 0 || memcmp(got, want, n * 4) == 0;
 			if (!same)
-				fprintf(stderr, "scan of %zu (%s) differs\n", n, wrap ? "wrapping" : "small");
+				fprintf(stderr, "scan of %zu (%s) differs\n", n,
+					wrap ? "wrapping" : "small");
 			CHECK(same);
 		}
 	}

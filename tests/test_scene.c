@@ -39,18 +39,18 @@ static enum thaw_status parse(const char *text, struct thaw_scene **s, struct th
 /* Parsing text must fail with code at key (NULL: don't care), at line:col
  * (0: don't care); every failure names the file and leaves *out NULL. */
 static void expect_fail(int src_line, const char *text, enum thaw_status code, const char *key,
-                        int line, int col)
+			int line, int col)
 {
 	struct thaw_scene *s = (struct thaw_scene *)1;
 	struct thaw_error e;
 	enum thaw_status rc = parse(text, &s, &e);
 	int ok = rc == code && e.code == code && s == NULL && !strcmp(e.file, "t.json") &&
-	         (!key || !strcmp(e.key, key)) && (!line || e.line == line) &&
-	         (!col || e.column == col) && thaw_status_exit_code(rc) == 2;
+		 (!key || !strcmp(e.key, key)) && (!line || e.line == line) &&
+		 (!col || e.column == col) && thaw_status_exit_code(rc) == 2;
 	if (!ok) {
 		fprintf(stderr, "line %d: wanted %s key '%s' at %d:%d, got %s key '%s' at %d:%d: ",
-		        src_line, thaw_status_str(code), key ? key : "*", line, col,
-		        thaw_status_str(rc), e.key, e.line, e.column);
+			src_line, thaw_status_str(code), key ? key : "*", line, col,
+			thaw_status_str(rc), e.key, e.line, e.column);
 		thaw_error_print(&e, stderr);
 		thaw_test_failures++;
 	}
@@ -91,15 +91,15 @@ static void test_defaults(void)
 		const struct scene_key *k = &scene_keys[i];
 		const struct scene_section_info *si = &scene_sections[k->sec];
 		const char *base = (const char *)s + si->offset;
-		if ((k->flags & KF_REQUIRED) || (k->shapes && !(k->shapes & 1u << THAW_SHAPE_BOX)) ||
-		    k->sec == SEC_SOURCES)
+		if ((k->flags & KF_REQUIRED) ||
+		    (k->shapes && !(k->shapes & 1u << THAW_SHAPE_BOX)) || k->sec == SEC_SOURCES)
 			continue;
 		char got[256], want[256];
 		scene_key_format(k, base, got, sizeof(got));
 		scene_key_format(k, NULL, want, sizeof(want));
 		if (strcmp(got, want)) {
-			fprintf(stderr, "default of %s.%s: %s, table says %s\n", si->name, k->name, got,
-			        want);
+			fprintf(stderr, "default of %s.%s: %s, table says %s\n", si->name, k->name,
+				got, want);
 			thaw_test_failures++;
 		}
 	}
@@ -156,12 +156,14 @@ static const char *full_scene =
 	"  \"air\": { \"temperature\": 300, \"h\": 25 },\n"
 	"  \"sources\": [\n"
 	"    { \"shape\": \"rectangle\", \"center\": [1, 2, 3], \"normal\": [0, 0, -2],\n"
-	"      \"size\": [0.5, 0.25], \"temperature\": 800, \"emissivity\": 0.5, \"photons\": 100 },\n"
+	"      \"size\": [0.5, 0.25], \"temperature\": 800, \"emissivity\": 0.5, \"photons\": 100 "
+	"},\n"
 	"    { \"center\": [-1, 0.5, 0], \"radius\": 0.02, \"temperature_c\": 500 }\n"
 	"  ],\n"
 	"  \"camera\": { \"position\": [1, 1, 1], \"look_at\": [0, 0.5, 0], \"up\": [0, 3, 0],\n"
 	"              \"fov_deg\": 55 },\n"
-	"  \"lights\": [ { \"position\": [5, 6, 7], \"color\": [0.5, 0.6, 0.7], \"intensity\": 3 },\n"
+	"  \"lights\": [ { \"position\": [5, 6, 7], \"color\": [0.5, 0.6, 0.7], \"intensity\": 3 "
+	"},\n"
 	"              { \"position\": [-5, 6, 7] } ],\n"
 	"  \"render\": { \"width\": 64, \"height\": 48, \"max_depth\": 7, \"ior_ice\": 1.5,\n"
 	"              \"sky_top\": [0.1, 0.2, 0.3], \"sky_bottom\": [0.4, 0.5, 0.6],\n"
@@ -183,11 +185,11 @@ static char *full_text(const char *model)
 	return t;
 }
 
-#define CHECK_V3(v, a, b, c)                                                 \
-	do {                                                                 \
-		CHECK_NEAR((v)[0], a, FLOAT_TOL);                            \
-		CHECK_NEAR((v)[1], b, FLOAT_TOL);                            \
-		CHECK_NEAR((v)[2], c, FLOAT_TOL);                            \
+#define CHECK_V3(v, a, b, c)                                                                       \
+	do {                                                                                       \
+		CHECK_NEAR((v)[0], a, FLOAT_TOL);                                                  \
+		CHECK_NEAR((v)[1], b, FLOAT_TOL);                                                  \
+		CHECK_NEAR((v)[2], c, FLOAT_TOL);                                                  \
 	} while (0)
 
 static void check_full(const struct thaw_scene *s, const char *model)
@@ -253,7 +255,8 @@ static void replay_print(const struct thaw_scene *s, struct thaw_scene *into)
 	const struct {
 		const char *name;
 		int n;
-	} arrays[] = {{"ice", s->ice_count}, {"sources", s->source_count}, {"lights", s->light_count}};
+	} arrays[] = {
+		{"ice", s->ice_count}, {"sources", s->source_count}, {"lights", s->light_count}};
 	for (int i = 0; i < 3; i++) {
 		char set[128];
 		int at = snprintf(set, sizeof(set), "%s=[", arrays[i].name);
@@ -343,14 +346,14 @@ static void test_comments(void)
 	struct thaw_scene *s = NULL;
 	struct thaw_error e;
 	CHECK(parse("\xef\xbb\xbf// a scene\n{ /* block */ \"version\": 1, // v\n"
-	            "  \"ice\": [ { \"resolution\": 8, }, ], \"sources\": [],\n"
-	            "  \"render\": { \"width\": /* px */ 16 } } // end, no newline",
-	            &s, &e) == THAW_OK);
+		    "  \"ice\": [ { \"resolution\": 8, }, ], \"sources\": [],\n"
+		    "  \"render\": { \"width\": /* px */ 16 } } // end, no newline",
+		    &s, &e) == THAW_OK);
 	CHECK(s && s->ice[0].resolution == 8 && s->render.width == 16 && s->source_count == 0);
 	thaw_scene_free(s);
 	s = NULL;
 	CHECK(parse("{ \"version\": 1, \"ice\": [ {} ], \"output\": { \"dir\": \"a/*b\" } }", &s,
-	            &e) == THAW_OK);
+		    &e) == THAW_OK);
 	CHECK(s && !strcmp(s->output.dir, "a/*b"));
 	thaw_scene_free(s);
 }
@@ -358,7 +361,7 @@ static void test_comments(void)
 static void test_keys(void)
 {
 	EXPECT_FAIL("{ \"version\": 1,\n  \"ice\": [ { \"resolutoin\": 16 } ] }", THAW_ERR_KEY,
-	            "ice[0].resolutoin", 2, 14);
+		    "ice[0].resolutoin", 2, 14);
 	CHECK(!strcmp(thaw_scene_key_suggest("ice[0].resolutoin"), "resolution"));
 	CHECK(!strcmp(thaw_scene_key_suggest("rendr"), "render"));
 	CHECK(!strcmp(thaw_scene_key_suggest("render.widht"), "width"));
@@ -367,45 +370,48 @@ static void test_keys(void)
 	CHECK(!strcmp(thaw_scene_key_suggest("sources[1].temprature_c"), "temperature_c"));
 	CHECK(thaw_scene_key_suggest("render.zzzzzzzz") == NULL);
 	CHECK(thaw_scene_key_suggest("nosuch.width") == NULL);
-	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"rendr\": {} }", THAW_ERR_KEY, "rendr", 1, 32);
-	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"render\": { \"zzzzzz\": 1 } }", THAW_ERR_KEY,
-	            "render.zzzzzz", 0, 0);
+	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"rendr\": {} }", THAW_ERR_KEY, "rendr", 1,
+		    32);
+	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"render\": { \"zzzzzz\": 1 } }",
+		    THAW_ERR_KEY, "render.zzzzzz", 0, 0);
 	/* json-c keeps the last of two equal keys; a scene refuses both. */
-	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ],\n \"render\": { \"width\": 8,\n \"width\": 9 } }",
-	            THAW_ERR_KEY, "render.width", 3, 2);
+	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ],\n \"render\": { \"width\": 8,\n \"width\": "
+		    "9 } }",
+		    THAW_ERR_KEY, "render.width", 3, 2);
 	EXPECT_FAIL("{ \"ice\": [ {} ] }", THAW_ERR_KEY, "version", 1, 1);
 	EXPECT_FAIL("{ \"version\": 1 }", THAW_ERR_KEY, "ice", 0, 0);
-	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ { \"temperature\": 250, \"temperature_c\": -5 } ] }",
-	            THAW_ERR_KEY, "ice[0].temperature_c", 0, 0);
+	EXPECT_FAIL(
+		"{ \"version\": 1, \"ice\": [ { \"temperature\": 250, \"temperature_c\": -5 } ] }",
+		THAW_ERR_KEY, "ice[0].temperature_c", 0, 0);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ { \"radius\": 0.1 } ] }", THAW_ERR_KEY,
-	            "ice[0].radius", 0, 0);
+		    "ice[0].radius", 0, 0);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ { \"shape\": \"model\" } ] }", THAW_ERR_KEY,
-	            "ice[0].model", 0, 0);
-	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ { \"fit\": 0.1 } ] }", THAW_ERR_KEY, "ice[0].fit", 0,
-	            0);
+		    "ice[0].model", 0, 0);
+	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ { \"fit\": 0.1 } ] }", THAW_ERR_KEY, "ice[0].fit",
+		    0, 0);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"sources\": [ { \"normal\": [0,1,0] } ] }",
-	            THAW_ERR_KEY, "sources[0].normal", 0, 0);
+		    THAW_ERR_KEY, "sources[0].normal", 0, 0);
 }
 
 static void test_types(void)
 {
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"render\": { \"width\": \"big\" } }",
-	            THAW_ERR_TYPE, "render.width", 1, 53);
+		    THAW_ERR_TYPE, "render.width", 1, 53);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"render\": { \"width\": 1.5 } }",
-	            THAW_ERR_TYPE, "render.width", 0, 0);
+		    THAW_ERR_TYPE, "render.width", 0, 0);
 	EXPECT_FAIL("{ \"version\": \"1\", \"ice\": [ {} ] }", THAW_ERR_TYPE, "version", 0, 0);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": {} }", THAW_ERR_TYPE, "ice", 0, 0);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ 3 ] }", THAW_ERR_TYPE, "ice[0]", 0, 0);
-	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"camera\": [] }", THAW_ERR_TYPE, "camera", 0,
-	            0);
+	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"camera\": [] }", THAW_ERR_TYPE, "camera",
+		    0, 0);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"camera\": { \"up\": [0, 1] } }",
-	            THAW_ERR_TYPE, "camera.up", 0, 0);
+		    THAW_ERR_TYPE, "camera.up", 0, 0);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"camera\": { \"up\": [0, \"1\", 0] } }",
-	            THAW_ERR_TYPE, "camera.up[1]", 0, 0);
-	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"output\": { \"png\": 1 } }", THAW_ERR_TYPE,
-	            "output.png", 0, 0);
+		    THAW_ERR_TYPE, "camera.up[1]", 0, 0);
+	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ {} ], \"output\": { \"png\": 1 } }",
+		    THAW_ERR_TYPE, "output.png", 0, 0);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ { \"shape\": 1 } ] }", THAW_ERR_TYPE,
-	            "ice[0].shape", 0, 0);
+		    "ice[0].shape", 0, 0);
 }
 
 static void test_ranges(void)
@@ -427,7 +433,8 @@ static void test_ranges(void)
 		{"\"simulation\": { \"seed\": -1 } }", "simulation.seed"},
 		{"\"output\": { \"prefix\": \"a/b\" } }", "output.prefix"},
 		{"\"output\": { \"dir\": \"\" } }", "output.dir"},
-		{"\"camera\": { \"position\": [0, 1, 0], \"look_at\": [0, 1, 0] } }", "camera.look_at"},
+		{"\"camera\": { \"position\": [0, 1, 0], \"look_at\": [0, 1, 0] } }",
+		 "camera.look_at"},
 		{"\"camera\": { \"position\": [0, 1, 0], \"look_at\": [0, 0, 0] } }", "camera.up"},
 		{"\"lights\": [{},{},{},{},{},{},{},{},{}] }", "lights"},
 	};
@@ -437,25 +444,25 @@ static void test_ranges(void)
 		EXPECT_FAIL(text, THAW_ERR_RANGE, cases[i].key, 0, 0);
 	}
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ { \"resolution\": 100000 } ] }", THAW_ERR_RANGE,
-	            "ice[0].resolution", 1, 42);
+		    "ice[0].resolution", 1, 42);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ { \"temperature_c\": 5 } ] }", THAW_ERR_RANGE,
-	            "ice[0].temperature_c", 0, 0);
+		    "ice[0].temperature_c", 0, 0);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ { \"shape\": \"cube\" } ] }", THAW_ERR_RANGE,
-	            "ice[0].shape", 0, 0);
+		    "ice[0].shape", 0, 0);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [] }", THAW_ERR_RANGE, "ice", 0, 0);
 	/* A newer file is refused for its version, not for keys this thaw
 	 * does not know. */
-	EXPECT_FAIL("{ \"ice\": [ { \"glass\": 1 } ],\n  \"version\": 2 }", THAW_ERR_RANGE, "version",
-	            2, 14);
+	EXPECT_FAIL("{ \"ice\": [ { \"glass\": 1 } ],\n  \"version\": 2 }", THAW_ERR_RANGE,
+		    "version", 2, 14);
 	EXPECT_FAIL("{ \"version\": 0, \"ice\": [ {} ] }", THAW_ERR_RANGE, "version", 0, 0);
 }
 
 static void test_model_io(void)
 {
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ { \"model\": \"/nonexistent/bunny.ply\" } ] }",
-	            THAW_ERR_IO, "ice[0].model", 1, 37);
+		    THAW_ERR_IO, "ice[0].model", 1, 37);
 	EXPECT_FAIL("{ \"version\": 1, \"ice\": [ { \"model\": \"/tmp\" } ] }", THAW_ERR_IO,
-	            "ice[0].model", 0, 0);
+		    "ice[0].model", 0, 0);
 	struct thaw_scene *s = (struct thaw_scene *)1;
 	struct thaw_error e = {0};
 	CHECK(thaw_scene_load("/nonexistent/scene.json", &s, &e) == THAW_ERR_IO && s == NULL);
@@ -470,10 +477,12 @@ static void test_set(void)
 	if (!s || !before)
 		goto out;
 	CHECK(thaw_scene_set(s, "render.width=64", &e) == THAW_OK && s->render.width == 64);
-	CHECK(thaw_scene_set(s, "ice[0].resolution=16", &e) == THAW_OK && s->ice[0].resolution == 16);
+	CHECK(thaw_scene_set(s, "ice[0].resolution=16", &e) == THAW_OK &&
+	      s->ice[0].resolution == 16);
 	CHECK(thaw_scene_set(s, "camera.position=[0, 0.1, 0.2]", &e) == THAW_OK);
 	CHECK_V3(s->camera.position, 0, 0.1, 0.2);
-	CHECK(thaw_scene_set(s, "output.dir=out2", &e) == THAW_OK && !strcmp(s->output.dir, "out2"));
+	CHECK(thaw_scene_set(s, "output.dir=out2", &e) == THAW_OK &&
+	      !strcmp(s->output.dir, "out2"));
 	CHECK(thaw_scene_set(s, "air.temperature_c=25", &e) == THAW_OK);
 	CHECK_NEAR(s->air.temperature, THAW_KELVIN_0C + 25, KELVIN_TOL);
 	CHECK(thaw_scene_set(s, "render={\"height\": 48}", &e) == THAW_OK);
@@ -519,7 +528,8 @@ static void test_set(void)
 		if (rc != bad[i].code || strcmp(e.key, bad[i].key) || strcmp(e.file, "<default>") ||
 		    thaw_status_exit_code(rc) != 2) {
 			fprintf(stderr, "--set %s: wanted %s at '%s', got %s at '%s'\n", bad[i].set,
-			        thaw_status_str(bad[i].code), bad[i].key, thaw_status_str(rc), e.key);
+				thaw_status_str(bad[i].code), bad[i].key, thaw_status_str(rc),
+				e.key);
 			thaw_test_failures++;
 		}
 		CHECK(memcmp(before, s, sizeof(*s)) == 0); /* refused: unchanged */
@@ -577,13 +587,14 @@ static void test_shipped(const char *root)
 		if (!strcmp(de->d_name, "cube.json"))
 			found += ice->shape == THAW_SHAPE_BOX && ice->resolution == 32;
 		else if (!strcmp(de->d_name, "sphere.json"))
-			found += !strcmp(model, "uv_sphere_triangulated.obj") && ice->resolution == 32;
+			found += !strcmp(model, "uv_sphere_triangulated.obj") &&
+				 ice->resolution == 32;
 		else if (!strcmp(de->d_name, "bunny.json"))
 			found += !strcmp(model, "bun_zipper.ply") && ice->resolution == 64 &&
-			         fabs(ice->fit - 0.15) < FIT_TOL;
+				 fabs(ice->fit - 0.15) < FIT_TOL;
 		else if (!strcmp(de->d_name, "dragon.json"))
 			found += !strcmp(model, "dragon.ply") && ice->resolution == 64 &&
-			         fabs(ice->fit - 0.15) < FIT_TOL;
+				 fabs(ice->fit - 0.15) < FIT_TOL;
 		thaw_scene_free(s);
 	}
 	if (d)
@@ -617,9 +628,10 @@ static void test_bad_files(const char *root)
 		struct thaw_error e = {0};
 		enum thaw_status rc = thaw_scene_load(path, &s, &e);
 		if (rc != bad[i].code || strcmp(e.key, bad[i].key) || e.line != bad[i].line ||
-		    e.column != bad[i].col || strcmp(e.file, path) || thaw_status_exit_code(rc) != 2) {
+		    e.column != bad[i].col || strcmp(e.file, path) ||
+		    thaw_status_exit_code(rc) != 2) {
 			fprintf(stderr, "%s: wanted %s '%s' %d:%d, got: ", bad[i].file,
-			        thaw_status_str(bad[i].code), bad[i].key, bad[i].line, bad[i].col);
+				thaw_status_str(bad[i].code), bad[i].key, bad[i].line, bad[i].col);
 			thaw_error_print(&e, stderr);
 			thaw_test_failures++;
 		}
@@ -662,8 +674,8 @@ static void test_docs(const char *root)
 		const char *eol = strchr(row, '\n');
 		const char *at = strstr(row, want);
 		if (!at || (eol && at > eol)) {
-			fprintf(stderr, "docs/scene-format.md: `%s` wants default and range '%s'\n", key,
-			        want);
+			fprintf(stderr, "docs/scene-format.md: `%s` wants default and range '%s'\n",
+				key, want);
 			thaw_test_failures++;
 		}
 	}
@@ -716,8 +728,8 @@ static void test_mutations(void)
 
 static void test_exit_codes(void)
 {
-	static const enum thaw_status input[] = {THAW_ERR_SYNTAX, THAW_ERR_KEY,  THAW_ERR_TYPE,
-	                                         THAW_ERR_RANGE,  THAW_ERR_IO,   THAW_ERR_USAGE};
+	static const enum thaw_status input[] = {THAW_ERR_SYNTAX, THAW_ERR_KEY, THAW_ERR_TYPE,
+						 THAW_ERR_RANGE,  THAW_ERR_IO,	THAW_ERR_USAGE};
 	for (size_t i = 0; i < sizeof(input) / sizeof(input[0]); i++)
 		CHECK(thaw_status_exit_code(input[i]) == 2);
 }

@@ -275,7 +275,7 @@ static void test_cube(void)
 		uint32_t n = 0;
 		long euler = 0;
 		double vol = extract_closed(
-		    ice, &(struct thaw_surface_params){.cells_per_voxel = cpv}, &euler, &v, &n);
+			ice, &(struct thaw_surface_params){.cells_per_voxel = cpv}, &euler, &v, &n);
 		CHECK(euler == 2);
 		soup_bounds(v, n, lo, hi);
 		for (int a = 0; a < 3; a++) {
@@ -310,7 +310,7 @@ static void test_sphere(void)
 		uint32_t n = 0;
 		long euler = 0;
 		double vol = extract_closed(
-		    ice, &(struct thaw_surface_params){.cells_per_voxel = cpv}, &euler, &v, &n);
+			ice, &(struct thaw_surface_params){.cells_per_voxel = cpv}, &euler, &v, &n);
 		CHECK(euler == 2);
 		CHECK_NEAR(vol / voxels, 1.0, SPHERE_VOLUME_TOL);
 		int inward = 0;
@@ -459,8 +459,8 @@ static void test_bad_input(void)
 static void test_weld(void)
 {
 	const float soup[] = {
-	    0, 0, 0,	 0, 0, 1, 1, 0, 0, 0, 0, 1, 0,	   1, 0, 0, 0, 1,
-	    1, 0, -0.0f, 0, 0, 1, 1, 1, 0, 0, 0, 1, -0.0f, 1, 0, 0, 0, 1,
+		0, 0, 0,     0, 0, 1, 1, 0, 0, 0, 0, 1, 0,     1, 0, 0, 0, 1,
+		1, 0, -0.0f, 0, 0, 1, 1, 1, 0, 0, 0, 1, -0.0f, 1, 0, 0, 0, 1,
 	};
 	struct thaw_mesh *m = NULL;
 	CHECK(thaw_surface_weld(soup, 2, &m, NULL) == THAW_OK);

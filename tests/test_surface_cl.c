@@ -54,8 +54,8 @@ static void make_lattice(struct lattice *l, int uniform)
 				double r = (rand() % 1000) / 1000.0;
 				l->cell[c] = (int32_t)j;
 				l->latent[j] = (float)(et * (uniform ? r : r * r * r));
-				l->water[j] =
-				    (float)((rand() % 1000) / 1000.0 * ice->h * ice->h * ice->h);
+				l->water[j] = (float)((rand() % 1000) / 1000.0 * ice->h * ice->h *
+						      ice->h);
 				l->alive[j] = rand() % 10 != 0;
 			}
 	ice->alive_count = ice->count;

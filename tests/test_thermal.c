@@ -9,16 +9,16 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "thaw/thermal.h"
 #include "testutil.h"
+#include "thaw/thermal.h"
 
 #include "../src/thermal/ice_block.h"
 
-#define H 0.01f       /* m: a 1 cm voxel */
-#define H_AIR 20.0f   /* W/(m^2 K): still air */
-#define T_AIR 293.15f /* K: 20 °C */
+#define H      0.01f   /* m: a 1 cm voxel */
+#define H_AIR  20.0f   /* W/(m^2 K): still air */
+#define T_AIR  293.15f /* K: 20 °C */
 #define T_MELT 273.15f
-#define DT 1.0f /* s: dt/tau = 0.0063 for a fully exposed 1 cm particle */
+#define DT     1.0f /* s: dt/tau = 0.0063 for a fully exposed 1 cm particle */
 
 /* Float spacing of values in [256, 512): temperatures near 0 °C and
  * latent heats up to E_total = 306 J of a 1 cm particle. */
@@ -37,9 +37,8 @@
  * one store per step, each at most 2^-24 V_d. */
 #define WATER_PER_STEP (3.0 / 16777216.0)
 
-static const struct thaw_thermal_params warm = {.dt = DT, .air_temperature = T_AIR,
-                                                .air_h = H_AIR,
-                                                .conduction = THAW_CONDUCTION_NONE};
+static const struct thaw_thermal_params warm = {
+	.dt = DT, .air_temperature = T_AIR, .air_h = H_AIR, .conduction = THAW_CONDUCTION_NONE};
 
 static double heat_cap(const struct thaw_ice *ice)
 {
@@ -76,7 +75,7 @@ static double enthalpy(const struct thaw_ice *ice)
  * equal Q to float rounding.  Returns the worst |error| / tolerance.
  */
 static double step_checked(struct thaw_ice *ice, const struct thaw_thermal_params *p,
-                           struct thaw_thermal_totals *tot)
+			   struct thaw_thermal_totals *tot)
 {
 	uint32_t n = ice->count;
 	float *t0 = malloc(n * sizeof(*t0)), *e0 = malloc(n * sizeof(*e0));
@@ -96,10 +95,10 @@ static double step_checked(struct thaw_ice *ice, const struct thaw_thermal_param
 	CHECK(thaw_thermal_step_ref(ice, p, 1, tot, NULL) == THAW_OK);
 	for (uint32_t i = 0; i < n; i++) {
 		double q = live[i] ? (double)p->air_h * f[i] * h * h * p->dt *
-		                             ((double)p->air_temperature - t0[i])
-		                   : 0.0; /* Eq. 3.3 */
+					     ((double)p->air_temperature - t0[i])
+				   : 0.0; /* Eq. 3.3 */
 		double got = c * ((double)ice->temperature[i] - t0[i]) +
-		             ((double)ice->latent[i] - e0[i]);
+			     ((double)ice->latent[i] - e0[i]);
 		double tol = c * ULP_256 + ULP_256 + STEP_Q_REL * fabs(q);
 		if (fabs(got - q) / tol > worst)
 			worst = fabs(got - q) / tol;
@@ -135,7 +134,7 @@ static void test_lumped_heating(void)
 	}
 	CHECK(worst <= 1.0);
 	fprintf(stderr, "lumped: 0 °C after %d steps; worst T error %.3g K, bound %.3g K\n", n, err,
-	        tol);
+		tol);
 	/* Euler's gap shrinks faster than the exact one, so it reaches 0 °C
 	 * no later than the step after the exact time, and no earlier than
 	 * its temperature tolerance divided by the warming rate there. */
@@ -219,10 +218,11 @@ static void test_energy(void)
 		worst = fmax(worst, step_checked(ice, &warm, &tot));
 	CHECK(worst <= 1.0);
 	double gained = enthalpy(ice) - before;
-	fprintf(stderr, "energy: %u of %u removed, heat in %.9g J, state gained %.9g J "
-	        "+ residual %.3g J (rel %.2g), worst step error %.2g of its tolerance\n",
-	        tot.removed, ice->count, tot.heat_in_air, gained, tot.heat_residual,
-	        (tot.heat_in_air - gained - tot.heat_residual) / gained, worst);
+	fprintf(stderr,
+		"energy: %u of %u removed, heat in %.9g J, state gained %.9g J "
+		"+ residual %.3g J (rel %.2g), worst step error %.2g of its tolerance\n",
+		tot.removed, ice->count, tot.heat_in_air, gained, tot.heat_residual,
+		(tot.heat_in_air - gained - tot.heat_residual) / gained, worst);
 	CHECK(tot.removed > 0 && tot.removed < ice->count);
 	CHECK_NEAR(tot.heat_in_air, gained + tot.heat_residual, ENERGY_REL_TOL * fabs(gained));
 	CHECK_NEAR(tot.heat_taken, gained, ENERGY_REL_TOL * fabs(gained));
@@ -230,7 +230,7 @@ static void test_energy(void)
 	CHECK(fabs(tot.heat_residual) <= steps * ice->count * heat_cap(ice) * ULP_256);
 	CHECK(ice->alive_count == ice->count - tot.removed);
 	CHECK_NEAR(tot.water_released, tot.removed * (double)vd,
-	           tot.removed * steps * WATER_PER_STEP * vd);
+		   tot.removed * steps * WATER_PER_STEP * vd);
 	ice_block_free(ice);
 }
 
@@ -238,9 +238,10 @@ static void test_energy(void)
 static void test_refreeze(void)
 {
 	struct thaw_ice *ice = ice_block_new(1, 1, 1, NULL, H, T_MELT);
-	const struct thaw_thermal_params cold = {.dt = DT, .air_temperature = 253.15f,
-	                                         .air_h = H_AIR,
-	                                         .conduction = THAW_CONDUCTION_NONE};
+	const struct thaw_thermal_params cold = {.dt = DT,
+						 .air_temperature = 253.15f,
+						 .air_h = H_AIR,
+						 .conduction = THAW_CONDUCTION_NONE};
 	double et = e_total(ice), vd = thaw_thermal_melt_volume(ice);
 	ice->latent[0] = (float)(0.5 * et);
 	ice->water[0] = (float)(0.5 * vd);
@@ -253,7 +254,7 @@ static void test_refreeze(void)
 		if (ice->latent[0] > 0.0f) {
 			CHECK(ice->temperature[0] == T_MELT);
 			CHECK_NEAR(ice->water[0], vd * ice->latent[0] / et,
-			           n * WATER_PER_STEP * vd);
+				   n * WATER_PER_STEP * vd);
 		}
 	}
 	double slack = n * ULP_256 / 2.0 / (q / DT);
@@ -299,7 +300,7 @@ static void test_water_volume(void)
 	double h = ice->h, vd_expect = ice->density * h * h * h / THAW_WATER_DENSITY;
 	float vd = thaw_thermal_melt_volume(ice);
 	CHECK_NEAR(vd, vd_expect, 1e-6 * vd_expect); /* one float rounding */
-	const int steps = 600; /* about 47 % melted */
+	const int steps = 600;			     /* about 47 % melted */
 	CHECK(thaw_thermal_step_ref(ice, &warm, steps, NULL, NULL) == THAW_OK);
 	double ratio = ice->latent[0] / e_total(ice);
 	CHECK(ratio > 0.4 && ratio < 0.6);
@@ -317,8 +318,11 @@ static void test_params(void)
 		{.dt = 0.0f, .air_temperature = T_AIR, .air_h = H_AIR},
 		{.dt = -1.0f, .air_temperature = T_AIR, .air_h = H_AIR},
 		/* > tau = 160 s, and refusing to substep */
-		{.dt = 1000.0f, .air_temperature = T_AIR, .air_h = H_AIR,
-		 .conduction = THAW_CONDUCTION_NONE, .substep = THAW_SUBSTEP_REFUSE},
+		{.dt = 1000.0f,
+		 .air_temperature = T_AIR,
+		 .air_h = H_AIR,
+		 .conduction = THAW_CONDUCTION_NONE,
+		 .substep = THAW_SUBSTEP_REFUSE},
 		{.dt = DT, .air_temperature = 0.0f, .air_h = H_AIR},
 		{.dt = DT, .air_temperature = NAN, .air_h = H_AIR},
 		{.dt = DT, .air_temperature = T_AIR, .air_h = -1.0f},
@@ -343,8 +347,8 @@ static void test_params(void)
 	CHECK(ice->temperature[0] > 263.15f);
 	/* air_h = 0 is allowed: no convection, nothing changes */
 	float t = ice->temperature[0];
-	const struct thaw_thermal_params still = {.dt = DT, .air_temperature = T_AIR,
-	                                          .conduction = THAW_CONDUCTION_NONE};
+	const struct thaw_thermal_params still = {
+		.dt = DT, .air_temperature = T_AIR, .conduction = THAW_CONDUCTION_NONE};
 	CHECK(thaw_thermal_step_ref(ice, &still, 10, NULL, NULL) == THAW_OK);
 	CHECK(ice->temperature[0] == t);
 

@@ -7,16 +7,16 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "thaw/thermal.h"
 #include "cltest.h"
 #include "testutil.h"
+#include "thaw/thermal.h"
 
 #include "../src/thermal/ice_block.h"
 
-#define N 16
-#define H 0.01f    /* m */
-#define STEPS 100
-#define CALLS 4    /* both paths run the 100 steps as 4 calls of 25 */
+#define N      16
+#define H      0.01f /* m */
+#define STEPS  100
+#define CALLS  4 /* both paths run the 100 steps as 4 calls of 25 */
 #define T_MELT 273.15f
 
 /*
@@ -29,9 +29,9 @@
  * does over 100 steps: 1 mK, 1 mJ, a removal per thousand and a photon
  * per thousand.
  */
-#define TOL_T_LOOSE 1e-3
-#define TOL_E_LOOSE 1e-3
-#define TOL_W_LOOSE 1e-12
+#define TOL_T_LOOSE	1e-3
+#define TOL_E_LOOSE	1e-3
+#define TOL_W_LOOSE	1e-12
 #define REL_COUNT_LOOSE 1e-3
 /* The totals differ in summation only: the C twin adds per-particle floats
  * in double each substep; CL adds per-call floats (two roundings) in a
@@ -107,7 +107,7 @@ static int exact_device(struct thaw_cl *cl)
 }
 
 static void compare(struct thaw_cl *cl, const struct thaw_thermal_params *p, unsigned seed,
-                    const char *name)
+		    const char *name)
 {
 	struct thaw_ice *ref = make_box(seed), *dev = ref ? copy_ice(ref) : NULL;
 	struct thaw_ice *orig = make_box(seed);
@@ -150,14 +150,16 @@ static void compare(struct thaw_cl *cl, const struct thaw_thermal_params *p, uns
 		for (int k = 0; k < 6; k++)
 			nbr_diff += ref->nbr[6 * i + k] != dev->nbr[6 * i + k];
 		heat_mag += fabs(c * ((double)ref->temperature[i] - orig->temperature[i]) +
-		                 ((double)ref->latent[i] - orig->latent[i]));
+				 ((double)ref->latent[i] - orig->latent[i]));
 	}
-	fprintf(stderr, "%s: %u particles, %u removed, %llu of %llu photons absorbed, %llu "
-	        "substeps; max |dT| %.3g K, |dE| %.3g J, |dW| %.3g m^3; air C %.9g J, CL %.9g J; "
-	        "photons C %.9g J, CL %.9g J\n", name, ref->count, tr.removed,
-	        (unsigned long long)tr.photons_absorbed, (unsigned long long)tr.photons_emitted,
-	        (unsigned long long)tr.substeps, dt_max, de_max, dw_max, tr.heat_in_air,
-	        td.heat_in_air, tr.heat_in_photons, td.heat_in_photons);
+	fprintf(stderr,
+		"%s: %u particles, %u removed, %llu of %llu photons absorbed, %llu "
+		"substeps; max |dT| %.3g K, |dE| %.3g J, |dW| %.3g m^3; air C %.9g J, CL %.9g J; "
+		"photons C %.9g J, CL %.9g J\n",
+		name, ref->count, tr.removed, (unsigned long long)tr.photons_absorbed,
+		(unsigned long long)tr.photons_emitted, (unsigned long long)tr.substeps, dt_max,
+		de_max, dw_max, tr.heat_in_air, td.heat_in_air, tr.heat_in_photons,
+		td.heat_in_photons);
 	if (exact) {
 		CHECK(dt_max == 0.0 && de_max == 0.0 && dw_max == 0.0);
 		CHECK(alive_diff == 0 && nbr_diff == 0);
@@ -203,11 +205,11 @@ int main(void)
 	if (!cl)
 		return thaw_test_done();
 	fprintf(stderr, "device: %s (%s)\n", thaw_cl_describe(cl),
-	        exact_device(cl) ? "bit for bit" : "within tolerance");
+		exact_device(cl) ? "bit for bit" : "within tolerance");
 	/* Forced convection (50 W/(m^2 K)) at dt = 0.5 s melts the nearly
 	 * melted particles within the run; cold air refreezes them. */
-	const struct thaw_thermal_params warm = {.dt = 0.5f, .air_temperature = 293.15f,
-	                                         .air_h = 50.0f};
+	const struct thaw_thermal_params warm = {
+		.dt = 0.5f, .air_temperature = 293.15f, .air_h = 50.0f};
 	struct thaw_thermal_params p = warm;
 	compare(cl, &p, 12345u, "warm, sph faces");
 	p.air_temperature = 233.15f;
@@ -221,11 +223,19 @@ int main(void)
 	compare(cl, &p, 99u, "warm, sph r_e = 2.5h, substeps");
 	/* A hot sphere beside the box and a panel above it. */
 	const struct thaw_scene_source src[2] = {
-		{.shape = THAW_SOURCE_SPHERE, .center = {-0.05f, 0.08f, 0.08f}, .radius = 0.01f,
-		 .temperature = 1500.0f, .emissivity = 0.9f, .photons = 20000},
-		{.shape = THAW_SOURCE_RECTANGLE, .center = {0.08f, 0.3f, 0.08f},
-		 .normal = {0.1f, -1.0f, 0.05f}, .size = {0.1f, 0.12f}, .temperature = 900.0f,
-		 .emissivity = 0.8f, .photons = 5000},
+		{.shape = THAW_SOURCE_SPHERE,
+		 .center = {-0.05f, 0.08f, 0.08f},
+		 .radius = 0.01f,
+		 .temperature = 1500.0f,
+		 .emissivity = 0.9f,
+		 .photons = 20000},
+		{.shape = THAW_SOURCE_RECTANGLE,
+		 .center = {0.08f, 0.3f, 0.08f},
+		 .normal = {0.1f, -1.0f, 0.05f},
+		 .size = {0.1f, 0.12f},
+		 .temperature = 900.0f,
+		 .emissivity = 0.8f,
+		 .photons = 5000},
 	};
 	p = warm;
 	p.sources = src;

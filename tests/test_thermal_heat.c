@@ -8,13 +8,13 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "thaw/thermal.h"
 #include "testutil.h"
+#include "thaw/thermal.h"
 
 #include "../src/thermal/ice_block.h"
 
-#define H 0.001f /* m: a 1 mm voxel */
-#define T_MELT 273.15f
+#define H	  0.001f /* m: a 1 mm voxel */
+#define T_MELT	  273.15f
 #define ALPHA_ICE (2.22 / (917.0 * 2090.0)) /* m^2/s */
 /* Float weights and temperatures near 263 K: a relative 1e-6 covers the
  * ~20 roundings of one particle's conduction sum. */
@@ -27,7 +27,7 @@
 /* The docs quote M to three decimals: half a unit of the last one, plus
  * QUAD_REL. */
 #define M_DOC_TOL 6e-4
-#define PI 3.14159265358979323846
+#define PI	  3.14159265358979323846
 
 static double heat_cap(const struct thaw_ice *ice)
 {
@@ -38,8 +38,11 @@ static double heat_cap(const struct thaw_ice *ice)
 /* Still air, no sources: only conduction moves heat. */
 static struct thaw_thermal_params closed(enum thaw_conduction model, float radius, float dt)
 {
-	return (struct thaw_thermal_params){.dt = dt, .air_temperature = 263.15f, .air_h = 0.0f,
-	                                    .conduction = model, .conduction_radius = radius};
+	return (struct thaw_thermal_params){.dt = dt,
+					    .air_temperature = 263.15f,
+					    .air_h = 0.0f,
+					    .conduction = model,
+					    .conduction_radius = radius};
 }
 
 /* M = (1/2) sum_o kappa(|o|) o_x^2 of Eq. 3.2, kappa = 45 / (pi rho^6)
@@ -85,7 +88,7 @@ static void test_quadratic(void)
 			double q = heat_cap(ice) * (ice->temperature[c] - t0);
 			double want = 2.0 * a * 2.22 * (double)H * H * H * 0.01;
 			fprintf(stderr, "%s r_e = %.1f h: Q / (k V lap T dt) = %.5f\n",
-			        m ? "thesis" : "sph", radii[r], q / want);
+				m ? "thesis" : "sph", radii[r], q / want);
 			if (!m) {
 				CHECK_NEAR(q, want, QUAD_REL * want);
 			} else {
@@ -179,10 +182,13 @@ static void test_limit(void)
 static void test_rectangle(void)
 {
 	struct thaw_ice *ice = ice_block_new(3, 4, 3, NULL, H, 263.15f);
-	struct thaw_scene_source src = {
-		.shape = THAW_SOURCE_RECTANGLE, .center = {1.5f * H, 10.0f * H, 1.5f * H},
-		.normal = {0.0f, -1.0f, 0.0f}, .size = {3.0f * H, 3.0f * H},
-		.temperature = 800.0f, .emissivity = 0.9f, .photons = 900};
+	struct thaw_scene_source src = {.shape = THAW_SOURCE_RECTANGLE,
+					.center = {1.5f * H, 10.0f * H, 1.5f * H},
+					.normal = {0.0f, -1.0f, 0.0f},
+					.size = {3.0f * H, 3.0f * H},
+					.temperature = 800.0f,
+					.emissivity = 0.9f,
+					.photons = 900};
 	struct thaw_thermal_params p = closed(THAW_CONDUCTION_NONE, 0.0f, 0.01f);
 	p.sources = &src;
 	p.source_count = 1;
@@ -254,9 +260,11 @@ static void test_sphere(void)
 	}
 	struct thaw_ice *ice = ice_block_new(9, 9, 9, fill, H, 263.15f);
 	struct thaw_scene_source src = {.shape = THAW_SOURCE_SPHERE,
-	                                .center = {4.5f * H, 4.5f * H, 4.5f * H},
-	                                .radius = 0.5f * H, .temperature = 1000.0f,
-	                                .emissivity = 1.0f, .photons = 5000};
+					.center = {4.5f * H, 4.5f * H, 4.5f * H},
+					.radius = 0.5f * H,
+					.temperature = 1000.0f,
+					.emissivity = 1.0f,
+					.photons = 5000};
 	struct thaw_thermal_params p = closed(THAW_CONDUCTION_NONE, 0.0f, 0.01f);
 	p.sources = &src;
 	p.source_count = 1;
@@ -284,7 +292,7 @@ static void test_sphere(void)
 		CHECK_NEAR(got, frac, 0.01 * frac);
 		if (r == 0)
 			fprintf(stderr, "sphere: %.5f of the photons hit, solid angle %.5f\n", got,
-			        frac);
+				frac);
 		runs[r] = malloc(ice->count * sizeof(float));
 		if (runs[r])
 			memcpy(runs[r], ice->temperature, ice->count * sizeof(float));
@@ -304,17 +312,28 @@ static void test_ran(void)
 {
 	struct thaw_ice *ice = ice_block_new(2, 2, 2, NULL, H, 263.15f);
 	struct thaw_scene_source src[2] = {
-		{.shape = THAW_SOURCE_SPHERE, .center = {0.1f, 0, 0}, .radius = 0.01f,
-		 .temperature = 1000.0f, .emissivity = 0.9f, .photons = 0},
-		{.shape = THAW_SOURCE_SPHERE, .center = {0.1f, 0, 0}, .radius = 0.01f,
-		 .temperature = 1000.0f, .emissivity = 0.0f, .photons = 100},
+		{.shape = THAW_SOURCE_SPHERE,
+		 .center = {0.1f, 0, 0},
+		 .radius = 0.01f,
+		 .temperature = 1000.0f,
+		 .emissivity = 0.9f,
+		 .photons = 0},
+		{.shape = THAW_SOURCE_SPHERE,
+		 .center = {0.1f, 0, 0},
+		 .radius = 0.01f,
+		 .temperature = 1000.0f,
+		 .emissivity = 0.0f,
+		 .photons = 100},
 	};
-	struct thaw_thermal_params p = {.dt = 0.01f, .air_temperature = 293.15f, .air_h = 10.0f,
-	                                .sources = src, .source_count = 2};
+	struct thaw_thermal_params p = {.dt = 0.01f,
+					.air_temperature = 293.15f,
+					.air_h = 10.0f,
+					.sources = src,
+					.source_count = 2};
 	struct thaw_thermal_totals tot = {0};
 	CHECK(thaw_thermal_step_ref(ice, &p, 3, &tot, NULL) == THAW_OK);
-	CHECK(tot.ran_mask == (THAW_THERMAL_RAN_AIR | THAW_THERMAL_RAN_CONDUCTION |
-	                       THAW_THERMAL_RAN_PHASE));
+	CHECK(tot.ran_mask ==
+	      (THAW_THERMAL_RAN_AIR | THAW_THERMAL_RAN_CONDUCTION | THAW_THERMAL_RAN_PHASE));
 	CHECK(tot.photons_emitted == 0 && tot.photon_emitted == 0.0);
 	p.source_count = 0;
 	struct thaw_thermal_totals t0 = {0};
@@ -327,9 +346,11 @@ static void test_ran(void)
 static void test_bad_params(void)
 {
 	struct thaw_ice *ice = ice_block_new(2, 1, 1, NULL, H, 263.15f);
-	const struct thaw_scene_source ok = {.shape = THAW_SOURCE_SPHERE, .radius = 0.01f,
-	                                     .temperature = 500.0f, .emissivity = 0.5f,
-	                                     .photons = 10};
+	const struct thaw_scene_source ok = {.shape = THAW_SOURCE_SPHERE,
+					     .radius = 0.01f,
+					     .temperature = 500.0f,
+					     .emissivity = 0.5f,
+					     .photons = 10};
 	struct thaw_scene_source bad_src[] = {ok, ok, ok, ok, ok};
 	bad_src[0].radius = 0.0f;
 	bad_src[1].emissivity = 1.5f;
@@ -337,8 +358,10 @@ static void test_bad_params(void)
 	bad_src[3].shape = THAW_SOURCE_RECTANGLE; /* zero size and normal */
 	bad_src[4].temperature = NAN;
 	for (int i = 0; i < 5; i++) {
-		struct thaw_thermal_params p = {.dt = 0.01f, .air_temperature = 293.15f,
-		                                .sources = &bad_src[i], .source_count = 1};
+		struct thaw_thermal_params p = {.dt = 0.01f,
+						.air_temperature = 293.15f,
+						.sources = &bad_src[i],
+						.source_count = 1};
 		CHECK(thaw_thermal_step_ref(ice, &p, 1, NULL, NULL) == THAW_ERR_RANGE);
 	}
 	struct thaw_thermal_params base = {.dt = 0.01f, .air_temperature = 293.15f};

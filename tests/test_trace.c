@@ -117,7 +117,7 @@ static void test_box_centre_and_corner(void)
 	for (int ch = 0; ch < 3; ch++) {
 		double a = s.render.ice_color[ch];
 		double amb =
-		    THAW_TRACE_AMBIENT * 0.5 * (s.render.sky_top[ch] + s.render.sky_bottom[ch]);
+			THAW_TRACE_AMBIENT * 0.5 * (s.render.sky_top[ch] + s.render.sky_bottom[ch]);
 		double spec = THAW_TRACE_SPECULAR * pow(ndh, THAW_TRACE_SHININESS);
 		double local = amb * a + s.lights[0].color[ch] * (a * ndl + spec);
 		double want = (1.0 - F) * local + F * sky_ch(&s, rd, ch);
@@ -351,7 +351,7 @@ static void test_water_visible(void)
 	CHECK(render_wet(&s, &none, &w, img2) == THAW_OK);
 	/* disc radius in pixels: angular radius over the pixel's angle */
 	double px_rad =
-	    asin(rad / dist) / atan(tan(0.5 * s.camera.fov_deg * 3.14159265 / 180.0) / (H / 2));
+		asin(rad / dist) / atan(tan(0.5 * s.camera.fov_deg * 3.14159265 / 180.0) / (H / 2));
 	int inside = 0, inside_same = 0, sky_same = 1;
 	for (int y = 0; y < H; y++)
 		for (int x = 0; x < W; x++) {

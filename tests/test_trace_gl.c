@@ -37,7 +37,7 @@
  * them before water existed (f1d175d).  Another driver rounds differently,
  * so there the check is only that wet frames leave dry ones alone. */
 static const char dry_gl_driver[] =
-    "llvmpipe (LLVM 15.0.6, 256 bits) / 4.5 (Core Profile) Mesa 22.3.6";
+	"llvmpipe (LLVM 15.0.6, 256 bits) / 4.5 (Core Profile) Mesa 22.3.6";
 static const uint32_t dry_gl_hash[3] = {0x402c8246u, 0x48d19d02u, 0x710bbcafu};
 
 struct diff {

@@ -5,9 +5,9 @@
  */
 #include <math.h>
 
-#include "thaw/thermal.h"
 #include "cltest.h"
 #include "testutil.h"
+#include "thaw/thermal.h"
 
 #include "../src/thermal/thermal_validate.h"
 
@@ -23,21 +23,21 @@
  * change of the flux by 5 %.  The photon grid pitch divides h, so there
  * is no sampling noise.
  */
-#define ERR_AT_1S    (-0.0090)
-#define ERR_AT_025S  (-0.0031)
-#define ERR_TOL	     0.0010
+#define ERR_AT_1S   (-0.0090)
+#define ERR_AT_025S (-0.0031)
+#define ERR_TOL	    0.0010
 /* q / (rho L) for sigma (600 K)^4 = 7.35 kW/m^2: 24.03 um/s. */
-#define V_EXACT	     2.4026e-5
-#define V_EXACT_TOL  1e-4 /* relative: the constants' rounding */
+#define V_EXACT	    2.4026e-5
+#define V_EXACT_TOL 1e-4 /* relative: the constants' rounding */
 
 static void ablation(struct thaw_cl *cl, float dt, double want)
 {
-	struct tv_ablation a = {.n = 4, .depth = 12, .layers = 8, .h = 0.001f,
-	                        .t_source = 600.0f, .dt = dt};
+	struct tv_ablation a = {
+		.n = 4, .depth = 12, .layers = 8, .h = 0.001f, .t_source = 600.0f, .dt = dt};
 	struct thaw_error err = {0};
 	CHECK(tv_ablation_run(cl, &a, &err) == THAW_OK);
 	fprintf(stderr, "%s dt %.2f s: v %.4e m/s, q / (rho L) %.4e m/s (%+.2f %%), %g s\n",
-	        cl ? "CL" : "C ", dt, a.v, a.v_exact, 100.0 * (a.v / a.v_exact - 1.0), a.t);
+		cl ? "CL" : "C ", dt, a.v, a.v_exact, 100.0 * (a.v / a.v_exact - 1.0), a.t);
 	CHECK_NEAR(a.v_exact, V_EXACT, V_EXACT_TOL * V_EXACT);
 	CHECK_NEAR(a.v / a.v_exact - 1.0, want, ERR_TOL);
 	/* ... and never faster than the heat allows */

@@ -5,9 +5,9 @@
  */
 #include <math.h>
 
-#include "thaw/thermal.h"
 #include "cltest.h"
 #include "testutil.h"
+#include "thaw/thermal.h"
 
 #include "../src/thermal/thermal_validate.h"
 
@@ -29,13 +29,13 @@
 
 static void lumped(struct thaw_cl *cl, float t0, float t_air, const char *what)
 {
-	struct tv_lumped l = {.n = 4, .h = 0.001f, .t0 = t0, .t_air = t_air, .h_air = 10.0f,
-	                      .dt = 1.0f};
+	struct tv_lumped l = {
+		.n = 4, .h = 0.001f, .t0 = t0, .t_air = t_air, .h_air = 10.0f, .dt = 1.0f};
 	l.t_end = 2.0f * 917.0f * 2090.0f * 0.004f / (6.0f * 10.0f); /* two tau */
 	struct thaw_error err = {0};
 	CHECK(tv_lumped_run(cl, &l, &err) == THAW_OK);
 	fprintf(stderr, "%s %s: Bi %.4f, tau %.1f s, worst |T - T_lumped| / gap %.3e\n",
-	        cl ? "CL" : "C ", what, l.biot, l.tau, l.worst);
+		cl ? "CL" : "C ", what, l.biot, l.tau, l.worst);
 	CHECK_NEAR(l.biot, BIOT, BIOT_TOL);
 	CHECK_NEAR(l.worst, LUMPED_MEASURED, LUMPED_REL * LUMPED_MEASURED);
 }

@@ -7,9 +7,9 @@
 #include <math.h>
 #include <stdlib.h>
 
-#include "thaw/thermal.h"
 #include "cltest.h"
 #include "testutil.h"
+#include "thaw/thermal.h"
 
 #include "../src/thermal/ice_block.h"
 #include "../src/thermal/thermal_validate.h"
@@ -49,7 +49,7 @@ static void check_level(double got, double want, const char *what, int per_delta
 {
 	if (!(fabs(got - want) <= ERR_REL * want))
 		fprintf(stderr, "%s at %d per delta: %.4e, measured %.4e\n", what, per_delta, got,
-		        want);
+			want);
 	CHECK(fabs(got - want) <= ERR_REL * want);
 }
 
@@ -57,21 +57,21 @@ static void sweep(struct thaw_cl *cl, enum thaw_conduction model, int width, dou
 {
 	int sph = model == THAW_CONDUCTION_SPH;
 	for (int r = 0; r < LEVELS; r++) {
-		struct tv_slab s = {.model = model, .per_delta = 4 << r, .dt_fraction = 0.5,
-		                    .width = width};
+		struct tv_slab s = {
+			.model = model, .per_delta = 4 << r, .dt_fraction = 0.5, .width = width};
 		struct thaw_error err = {0};
 		CHECK(tv_slab_run(cl, &s, &err) == THAW_OK);
 		CHECK(s.held);
 		l2[r] = s.l2;
-		fprintf(stderr, "%s %s w%d: %2d/delta h %.3g mm, %5d steps: L2 %.3e, Linf %.3e, "
-		        "order %5.2f, %.1f ms\n", cl ? "CL" : "C ",
-		        sph ? "sph   " : "thesis", width, s.per_delta,
-		        s.h * 1e3, s.steps, s.l2, s.linf,
-		        r ? log(l2[r - 1] / l2[r]) / log(2.0) : NAN, s.ms);
+		fprintf(stderr,
+			"%s %s w%d: %2d/delta h %.3g mm, %5d steps: L2 %.3e, Linf %.3e, "
+			"order %5.2f, %.1f ms\n",
+			cl ? "CL" : "C ", sph ? "sph   " : "thesis", width, s.per_delta, s.h * 1e3,
+			s.steps, s.l2, s.linf, r ? log(l2[r - 1] / l2[r]) / log(2.0) : NAN, s.ms);
 		check_level(s.l2, (sph ? sph_l2 : thesis_l2)[r], sph ? "SPH L2" : "thesis L2",
-		            s.per_delta);
+			    s.per_delta);
 		check_level(s.linf, (sph ? sph_linf : thesis_linf)[r],
-		            sph ? "SPH Linf" : "thesis Linf", s.per_delta);
+			    sph ? "SPH Linf" : "thesis Linf", s.per_delta);
 	}
 }
 
@@ -103,7 +103,7 @@ static const struct {
 	double fraction, l2;
 	int substeps;
 } dt_runs[] = {
-	{0.25, 3.631e-4, 384}, {0.5, 3.998e-4, 192}, {0.9, 5.288e-4, 107}, {1.0, 5.722e-4, 96},
+	{0.25, 3.631e-4, 384}, {0.5, 3.998e-4, 192}, {0.9, 5.288e-4, 107},  {1.0, 5.722e-4, 96},
 	{1.1, 4.107e-4, 176},  {2.0, 5.722e-4, 96},  {10.0, 5.545e-4, 100}, {100.0, 5.722e-4, 96},
 };
 /* A run past the limit with as many substeps as the run at the limit
@@ -116,11 +116,13 @@ static void test_dt_sweep(void)
 	int limit_steps = 0;
 	for (size_t f = 0; f < sizeof(dt_runs) / sizeof(dt_runs[0]); f++) {
 		double fraction = dt_runs[f].fraction;
-		struct tv_slab s = {.model = THAW_CONDUCTION_SPH, .per_delta = 8,
-		                    .dt_fraction = fraction, .width = 1};
+		struct tv_slab s = {.model = THAW_CONDUCTION_SPH,
+				    .per_delta = 8,
+				    .dt_fraction = fraction,
+				    .width = 1};
 		CHECK(tv_slab_run(NULL, &s, NULL) == THAW_OK);
 		fprintf(stderr, "dt %6.2f x limit (%.3g s): %5d steps, %5d substeps, L2 %.3e\n",
-		        fraction, s.dt_limit, s.steps, s.substeps, s.l2);
+			fraction, s.dt_limit, s.steps, s.substeps, s.l2);
 		CHECK(isfinite(s.l2));
 		CHECK(s.substeps == dt_runs[f].substeps);
 		check_level(s.l2, dt_runs[f].l2, "dt sweep L2", s.per_delta);
@@ -140,8 +142,8 @@ static void test_dt_sweep(void)
 		}
 	}
 	struct thaw_ice *ice = ice_block_new(4, 4, 4, NULL, 0.001f, 263.15f);
-	struct thaw_thermal_params p = {.air_temperature = 293.15f, .air_h = 10.0f,
-	                                .substep = THAW_SUBSTEP_REFUSE};
+	struct thaw_thermal_params p = {
+		.air_temperature = 293.15f, .air_h = 10.0f, .substep = THAW_SUBSTEP_REFUSE};
 	double lim;
 	CHECK(thaw_thermal_dt_limit(ice, &p, &lim, NULL) == THAW_OK);
 	p.dt = (float)(0.49 * lim);

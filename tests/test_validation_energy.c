@@ -8,9 +8,9 @@
 #include <math.h>
 #include <stdlib.h>
 
-#include "thaw/thermal.h"
 #include "cltest.h"
 #include "testutil.h"
+#include "thaw/thermal.h"
 
 #include "../src/thermal/ice_block.h"
 #include "../src/thermal/thermal_validate.h"
@@ -36,8 +36,8 @@
  * contraction): half an ulp of T on each live particle, ten times.  Its
  * size is held to [1.5e-8, 6e-8] of the heat in.
  */
-#define RESIDUAL_LO 1.5e-8
-#define RESIDUAL_HI 6e-8
+#define RESIDUAL_LO	   1.5e-8
+#define RESIDUAL_HI	   6e-8
 #define THESIS_ACCOUNT	   (-2.06e-3)
 #define THESIS_ACCOUNT_REL 0.04
 /*
@@ -48,14 +48,14 @@
  * or the absorbed share fails.  653 of the 1000 particles melt; +-10 is
  * 1.5 %, a few per cent of the heat.
  */
-#define AIR_IN_SPH	   61.864
-#define PHOTONS_IN_SPH	   195.614
-#define AIR_IN_THESIS	   61.805
-#define PHOTONS_IN_THESIS  195.279
-#define AIR_REL		   0.002
-#define PHOTONS_REL	   0.005
-#define REMOVED		   653
-#define REMOVED_TOL	   10
+#define AIR_IN_SPH	  61.864
+#define PHOTONS_IN_SPH	  195.614
+#define AIR_IN_THESIS	  61.805
+#define PHOTONS_IN_THESIS 195.279
+#define AIR_REL		  0.002
+#define PHOTONS_REL	  0.005
+#define REMOVED		  653
+#define REMOVED_TOL	  10
 
 static double enthalpy(const struct thaw_ice *ice)
 {
@@ -68,24 +68,32 @@ static double enthalpy(const struct thaw_ice *ice)
 static void run(struct thaw_cl *cl, enum thaw_conduction model, int per_call)
 {
 	struct thaw_ice *ice = ice_block_new(10, 10, 10, NULL, 0.001f, 263.15f);
-	const struct thaw_scene_source src = {
-		.shape = THAW_SOURCE_SPHERE, .center = {-0.025f, 0.005f, 0.005f}, .radius = 0.005f,
-		.temperature = 1200.0f, .emissivity = 0.9f, .photons = 4096};
-	struct thaw_thermal_params p = {.dt = 1.0f, .air_temperature = 293.15f, .air_h = 10.0f,
-	                                .conduction = model, .sources = &src, .source_count = 1,
-	                                .seed = 3u};
+	const struct thaw_scene_source src = {.shape = THAW_SOURCE_SPHERE,
+					      .center = {-0.025f, 0.005f, 0.005f},
+					      .radius = 0.005f,
+					      .temperature = 1200.0f,
+					      .emissivity = 0.9f,
+					      .photons = 4096};
+	struct thaw_thermal_params p = {.dt = 1.0f,
+					.air_temperature = 293.15f,
+					.air_h = 10.0f,
+					.conduction = model,
+					.sources = &src,
+					.source_count = 1,
+					.seed = 3u};
 	struct thaw_thermal_totals t = {0};
 	struct thaw_error err = {0};
 	double before = enthalpy(ice);
 	CHECK(tv_run(cl, ice, &p, 600, per_call, &t, NULL, &err) == THAW_OK);
 	double gained = enthalpy(ice) - before, in = t.heat_in_air + t.heat_in_photons;
 	double mag = fabs(t.heat_in_air) + fabs(t.heat_in_photons);
-	fprintf(stderr, "%s %s, %3d steps a call: %u of %u removed; in: air %.6f J + photons "
-	        "%.6f J; state %.6f J + residual %.3g J; (in - state - residual) / in %.2e, "
-	        "(in - state) / in %.2e\n", cl ? "CL" : "C ",
-	        model == THAW_CONDUCTION_SPH ? "sph" : "thesis", per_call, t.removed, ice->count,
-	        t.heat_in_air, t.heat_in_photons, gained, t.heat_residual,
-	        (in - gained - t.heat_residual) / in, (in - gained) / in);
+	fprintf(stderr,
+		"%s %s, %3d steps a call: %u of %u removed; in: air %.6f J + photons "
+		"%.6f J; state %.6f J + residual %.3g J; (in - state - residual) / in %.2e, "
+		"(in - state) / in %.2e\n",
+		cl ? "CL" : "C ", model == THAW_CONDUCTION_SPH ? "sph" : "thesis", per_call,
+		t.removed, ice->count, t.heat_in_air, t.heat_in_photons, gained, t.heat_residual,
+		(in - gained - t.heat_residual) / in, (in - gained) / in);
 	int sph = model == THAW_CONDUCTION_SPH;
 	double air_in = sph ? AIR_IN_SPH : AIR_IN_THESIS;
 	double photons_in = sph ? PHOTONS_IN_SPH : PHOTONS_IN_THESIS;
@@ -93,7 +101,7 @@ static void run(struct thaw_cl *cl, enum thaw_conduction model, int per_call)
 	CHECK_NEAR(t.heat_in_photons, photons_in, PHOTONS_REL * photons_in);
 	CHECK(abs((int)t.removed - REMOVED) <= REMOVED_TOL);
 	CHECK(t.ran_mask == (THAW_THERMAL_RAN_AIR | THAW_THERMAL_RAN_CONDUCTION |
-	                     THAW_THERMAL_RAN_PHOTONS | THAW_THERMAL_RAN_PHASE));
+			     THAW_THERMAL_RAN_PHOTONS | THAW_THERMAL_RAN_PHASE));
 	CHECK(tv_finite(ice, &t));
 	/* The tally is the state change summed another way: per substep in
 	 * float (2^-24 each, random), against once in double here. */
@@ -107,7 +115,7 @@ static void run(struct thaw_cl *cl, enum thaw_conduction model, int per_call)
 		CHECK_NEAR(in, gained, ACCOUNT_MAX * mag);
 	} else {
 		CHECK_NEAR((in - gained) / in, THESIS_ACCOUNT,
-		           THESIS_ACCOUNT_REL * -THESIS_ACCOUNT);
+			   THESIS_ACCOUNT_REL * -THESIS_ACCOUNT);
 	}
 	/* Photons leave the sphere in every direction: the cube, 2.5 cm
 	 * away, catches a few per cent; the rest is lost, not absorbed. */

@@ -8,9 +8,9 @@
 #include <math.h>
 #include <stdlib.h>
 
-#include "thaw/thermal.h"
 #include "cltest.h"
 #include "testutil.h"
+#include "thaw/thermal.h"
 
 #include "../src/thermal/ice_block.h"
 #include "../src/thermal/thermal_validate.h"
@@ -29,11 +29,19 @@
 static struct thaw_cl *cl;
 
 static const struct thaw_scene_source hot[2] = {
-	{.shape = THAW_SOURCE_SPHERE, .center = {-0.01f, 0.003f, 0.003f}, .radius = 0.002f,
-	 .temperature = 3000.0f, .emissivity = 1.0f, .photons = 20000},
-	{.shape = THAW_SOURCE_RECTANGLE, .center = {0.003f, 0.02f, 0.003f},
-	 .normal = {0.0f, -1.0f, 0.0f}, .size = {0.006f, 0.006f}, .temperature = 3000.0f,
-	 .emissivity = 1.0f, .photons = 3600},
+	{.shape = THAW_SOURCE_SPHERE,
+	 .center = {-0.01f, 0.003f, 0.003f},
+	 .radius = 0.002f,
+	 .temperature = 3000.0f,
+	 .emissivity = 1.0f,
+	 .photons = 20000},
+	{.shape = THAW_SOURCE_RECTANGLE,
+	 .center = {0.003f, 0.02f, 0.003f},
+	 .normal = {0.0f, -1.0f, 0.0f},
+	 .size = {0.006f, 0.006f},
+	 .temperature = 3000.0f,
+	 .emissivity = 1.0f,
+	 .photons = 3600},
 };
 
 /*
@@ -43,11 +51,11 @@ static const struct thaw_scene_source hot[2] = {
  * everything).
  */
 static void check_run(struct thaw_ice *ice, const struct thaw_thermal_params *p, int steps,
-                      const char *what, unsigned long long substeps, uint32_t removed)
+		      const char *what, unsigned long long substeps, uint32_t removed)
 {
 	for (int path = 0; path < (cl ? 2 : 1); path++) {
-		struct thaw_ice *copy = ice_block_new(ice->dims[0], ice->dims[1], ice->dims[2],
-		                                      NULL, ice->h, 0.0f);
+		struct thaw_ice *copy =
+			ice_block_new(ice->dims[0], ice->dims[1], ice->dims[2], NULL, ice->h, 0.0f);
 		for (uint32_t i = 0; copy && i < ice->count; i++)
 			copy->temperature[i] = ice->temperature[i];
 		struct thaw_thermal_totals t = {0};
@@ -61,11 +69,11 @@ static void check_run(struct thaw_ice *ice, const struct thaw_thermal_params *p,
 			thaw_error_print(&err, stderr);
 		double in = t.heat_in_air + t.heat_in_photons;
 		double mag = fabs(t.heat_in_air) + fabs(t.heat_in_photons) + 1e-30;
-		fprintf(stderr, "%s %-22s %8u particles, %4d steps (%llu substeps, limit %.3g s), "
-		        "%.1f ms: %u removed, in %.4g J, account off by %.2e\n",
-		        path ? "CL" : "C ", what, ice->count, steps,
-		        (unsigned long long)t.substeps, t.dt_limit, ms, t.removed, in,
-		        (in - t.heat_taken - t.heat_residual) / mag);
+		fprintf(stderr,
+			"%s %-22s %8u particles, %4d steps (%llu substeps, limit %.3g s), "
+			"%.1f ms: %u removed, in %.4g J, account off by %.2e\n",
+			path ? "CL" : "C ", what, ice->count, steps, (unsigned long long)t.substeps,
+			t.dt_limit, ms, t.removed, in, (in - t.heat_taken - t.heat_residual) / mag);
 		CHECK(tv_finite(copy, &t));
 		CHECK(t.substeps == substeps);
 		CHECK(t.removed == removed);
@@ -79,8 +87,11 @@ static void check_run(struct thaw_ice *ice, const struct thaw_thermal_params *p,
 static void test_hot_sources(void)
 {
 	struct thaw_ice *ice = ice_block_new(6, 6, 6, NULL, 0.001f, 263.15f);
-	struct thaw_thermal_params p = {.dt = 1.0f, .air_temperature = 293.15f, .air_h = 10.0f,
-	                                .sources = hot, .source_count = 2};
+	struct thaw_thermal_params p = {.dt = 1.0f,
+					.air_temperature = 293.15f,
+					.air_h = 10.0f,
+					.sources = hot,
+					.source_count = 2};
 	check_run(ice, &p, 20, "3000 K sources", 280, 216);
 	ice_block_free(ice);
 }
@@ -96,8 +107,11 @@ static void test_hot_air(void)
 static void test_cold_ice(void)
 {
 	struct thaw_ice *ice = ice_block_new(6, 6, 6, NULL, 0.001f, 73.15f);
-	struct thaw_thermal_params p = {.dt = 1.0f, .air_temperature = 293.15f, .air_h = 10.0f,
-	                                .sources = hot, .source_count = 2};
+	struct thaw_thermal_params p = {.dt = 1.0f,
+					.air_temperature = 293.15f,
+					.air_h = 10.0f,
+					.sources = hot,
+					.source_count = 2};
 	check_run(ice, &p, 20, "ice at -200 C", 280, 216);
 	ice_block_free(ice);
 }
@@ -108,8 +122,11 @@ static void test_single(void)
 	struct thaw_scene_source s = hot[0];
 	s.temperature = 1200.0f;
 	s.center[1] = s.center[2] = 0.0005f;
-	struct thaw_thermal_params p = {.dt = 1.0f, .air_temperature = 293.15f, .air_h = 10.0f,
-	                                .sources = &s, .source_count = 1};
+	struct thaw_thermal_params p = {.dt = 1.0f,
+					.air_temperature = 293.15f,
+					.air_h = 10.0f,
+					.sources = &s,
+					.source_count = 1};
 	check_run(ice, &p, 400, "single particle", 5600, 1);
 	ice_block_free(ice);
 }
@@ -125,8 +142,11 @@ static void test_million(void)
 	s.center[0] = -0.05f;
 	s.center[1] = s.center[2] = 0.05f;
 	s.temperature = 1200.0f;
-	struct thaw_thermal_params p = {.dt = 0.05f, .air_temperature = 293.15f, .air_h = 10.0f,
-	                                .sources = &s, .source_count = 1};
+	struct thaw_thermal_params p = {.dt = 0.05f,
+					.air_temperature = 293.15f,
+					.air_h = 10.0f,
+					.sources = &s,
+					.source_count = 1};
 	check_run(ice, &p, 3, "a million particles", 3, 0);
 	ice_block_free(ice);
 }
@@ -137,8 +157,11 @@ static void test_zero_photons(void)
 	struct thaw_scene_source s[2] = {hot[0], hot[1]};
 	s[0].photons = 0;
 	s[1].photons = 0;
-	struct thaw_thermal_params p = {.dt = 1.0f, .air_temperature = 293.15f, .air_h = 10.0f,
-	                                .sources = s, .source_count = 2};
+	struct thaw_thermal_params p = {.dt = 1.0f,
+					.air_temperature = 293.15f,
+					.air_h = 10.0f,
+					.sources = s,
+					.source_count = 2};
 	check_run(ice, &p, 10, "zero photons", 140, 0);
 	struct thaw_thermal_totals t = {0};
 	CHECK(thaw_thermal_step_ref(ice, &p, 2, &t, NULL) == THAW_OK);

@@ -44,10 +44,10 @@
 #define CALL_CHANGE 0.0
 
 static const struct thaw_thermal_params tp = {
-    .dt = DT,
-    .air_temperature = 303.15f,
-    /* forced air: an exposed particle melts in ~5 s (490 steps) */
-    .air_h = 2.0e4f,
+	.dt = DT,
+	.air_temperature = 303.15f,
+	/* forced air: an exposed particle melts in ~5 s (490 steps) */
+	.air_h = 2.0e4f,
 };
 
 /* SPH is capped at 2 substeps a step (slow motion, reported by the stats):

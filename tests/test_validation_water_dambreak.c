@@ -145,13 +145,13 @@ static const double h_thaw[] = {0.932, 0.876, 0.827, 0.777, 0.711, 0.656, 0.599,
  * worst +15.9 %, mean +9.7 %, Fig. 3 mean +7.8 %; the collapsing column's
  * height worst 2.1 %.
  */
-#define SUMMARY_TOL	0.005
-#define PEER_WORST	0.030
-#define PEER_MEAN	(-0.020)
-#define TABLE_WORST	0.159
-#define TABLE_MEAN	0.097
-#define FIG_MEAN	0.078
-#define H_WORST		0.021
+#define SUMMARY_TOL 0.005
+#define PEER_WORST  0.030
+#define PEER_MEAN   (-0.020)
+#define TABLE_WORST 0.159
+#define TABLE_MEAN  0.097
+#define FIG_MEAN    0.078
+#define H_WORST	    0.021
 
 /*
  * The surge front (axis 0) and the residual column's height (axis 1, of
@@ -188,11 +188,11 @@ int main(void)
 	struct thaw_error err = {0};
 	double dx = A / ACROSS, g = THAW_GRAVITY;
 	struct thaw_water_params p = {
-	    .particle_volume = (float)(dx * dx * dx),
-	    .flags = THAW_WATER_NO_TENSION,
-	    /* 16 a long: the front reaches Z = 14 at the last point of Fig. 3 */
-	    .bounds_max = {(float)(16 * A), (float)(2.2 * A), (float)(LAYERS * dx)},
-	    .capacity = ACROSS * 2 * ACROSS * LAYERS,
+		.particle_volume = (float)(dx * dx * dx),
+		.flags = THAW_WATER_NO_TENSION,
+		/* 16 a long: the front reaches Z = 14 at the last point of Fig. 3 */
+		.bounds_max = {(float)(16 * A), (float)(2.2 * A), (float)(LAYERS * dx)},
+		.capacity = ACROSS * 2 * ACROSS * LAYERS,
 	};
 	struct thaw_water *w = NULL;
 	CHECK_OK(thaw_water_create(NULL, &p, &w, &err));
@@ -230,11 +230,11 @@ int main(void)
 			double data = table ? z_data[k] : z_fig[m];
 			double ref = table ? z_peer[k] : z_peer_fig[m];
 			double e = (z - data) / data, ep = (z - ref) / ref;
-			fprintf(
-			    stderr,
-			    "T %.2f  Z %.3f  %s %.2f  error %+.1f %%  interFoam %.3f  %+.1f %%\n",
-			    t * scale, z, table ? "Martin & Moyce" : "Fig. 3", data, 100.0 * e, ref,
-			    100.0 * ep);
+			fprintf(stderr,
+				"T %.2f  Z %.3f  %s %.2f  error %+.1f %%  interFoam %.3f  %+.1f "
+				"%%\n",
+				t * scale, z, table ? "Martin & Moyce" : "Fig. 3", data, 100.0 * e,
+				ref, 100.0 * ep);
 			CHECK(fabs(ep) <= PEER_REL);
 			CHECK(fabs(e) <= POINT_REL);
 			double mine = table ? z_thaw[k] : z_thaw_fig[m];

@@ -33,9 +33,9 @@
  * rounding can move a drop or two across the end of the run, while a 5 %
  * change of how much water sheds or runs down moves it by 4.
  */
-#define DROPS_MIN  (2.0 / 3.0)
-#define DROPS	   76
-#define DROPS_TOL  2
+#define DROPS_MIN (2.0 / 3.0)
+#define DROPS	  76
+#define DROPS_TOL 2
 /*
  * Above the bottom row nothing should stay but the film still running down
  * when the run stops: measured 0.245 % of the water (0.079 % on the top
@@ -44,10 +44,10 @@
  * or slower run change it by tens of per cent; a film that stops (water
  * kept on top) or never forms is far outside.  The issue's bound is 1 %.
  */
-#define ABOVE	   0.00245
-#define ON_TOP	   0.00079
-#define TAIL_LO	   0.6
-#define TAIL_HI	   1.4
+#define ABOVE	0.00245
+#define ON_TOP	0.00079
+#define TAIL_LO 0.6
+#define TAIL_HI 1.4
 /* A drop on the floor has its centre at dx/2; 1.5 dx allows one resting
  * on another in the puddle. */
 #define FLOOR_SLACK 1.5f

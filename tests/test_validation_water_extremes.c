@@ -30,9 +30,9 @@ static struct thaw_water *box_of_water(float dx, int nx, int ny, int nz, float h
 {
 	struct thaw_error err = {0};
 	struct thaw_water_params p = {
-	    .particle_volume = dx * dx * dx,
-	    .bounds_max = {nx * dx, height, nz * dx},
-	    .capacity = (uint32_t)nx * ny * nz,
+		.particle_volume = dx * dx * dx,
+		.bounds_max = {nx * dx, height, nz * dx},
+		.capacity = (uint32_t)nx * ny * nz,
 	};
 	struct thaw_water *w = NULL;
 	CHECK_OK(thaw_water_create(NULL, &p, &w, &err));

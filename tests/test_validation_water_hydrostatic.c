@@ -41,10 +41,10 @@ int main(void)
 {
 	struct thaw_error err = {0};
 	struct thaw_water_params p = {
-	    .particle_volume = (float)(DX * DX * DX),
-	    .flags = THAW_WATER_NO_TENSION,
-	    .bounds_max = {(float)(NX * DX), (float)(2 * NY * DX), (float)(NX * DX)},
-	    .capacity = NX * NY * NX,
+		.particle_volume = (float)(DX * DX * DX),
+		.flags = THAW_WATER_NO_TENSION,
+		.bounds_max = {(float)(NX * DX), (float)(2 * NY * DX), (float)(NX * DX)},
+		.capacity = NX * NY * NX,
 	};
 	struct thaw_water *w = NULL;
 	CHECK_OK(thaw_water_create(NULL, &p, &w, &err));

@@ -85,17 +85,17 @@
  *   7000 drops, which rounding moves by 8 % and 0.3 mm; held to
  *   [0.65, 0.95] m/s (within the splash bound above) and [2.95, 3.10] cm.
  */
-#define MADE		7386
-#define MADE_REL	0.03
-#define FLOOR_SHARE	0.557
-#define VIRTUAL_SHARE	0.258
-#define SHARE_TOL	0.025
-#define TOP_FACE	0.0291f /* m */
-#define TOP_FACE_TOL	0.0004f /* m: under half a row of 0.94 mm */
-#define FASTEST_LO	0.65f	/* m/s */
-#define FASTEST_HI	0.95f
-#define HIGHEST_LO	0.0295f /* m */
-#define HIGHEST_HI	0.0310f
+#define MADE	      7386
+#define MADE_REL      0.03
+#define FLOOR_SHARE   0.557
+#define VIRTUAL_SHARE 0.258
+#define SHARE_TOL     0.025
+#define TOP_FACE      0.0291f /* m */
+#define TOP_FACE_TOL  0.0004f /* m: under half a row of 0.94 mm */
+#define FASTEST_LO    0.65f   /* m/s */
+#define FASTEST_HI    0.95f
+#define HIGHEST_LO    0.0295f /* m */
+#define HIGHEST_HI    0.0310f
 
 /* Whether ice cell (x, y, z) holds a live particle. */
 static int live_at(const struct thaw_ice *ice, int x, int y, int z)
@@ -121,7 +121,7 @@ int main(void)
 	if (!m)
 		goto out;
 	struct thaw_voxel_desc vd = {
-	    .resolution = RESOLUTION, .temperature = s->ice[0].temperature, .snap = 1};
+		.resolution = RESOLUTION, .temperature = s->ice[0].temperature, .snap = 1};
 	CHECK_OK(thaw_voxelize(m, &vd, &ice, &err));
 	if (!ice)
 		goto out;
@@ -131,10 +131,10 @@ int main(void)
 	 * each side, top at 3x its height).  run.c's exact walls and the
 	 * scene's knobs do not show the splash in FRAMES frames. */
 	struct thaw_water_params wp = {
-	    .bounds_min = {-0.045f, 0.0f, -0.045f},
-	    .bounds_max = {0.045f, 0.1f, 0.045f},
-	    .max_substeps = thaw_water_substeps_per_call(s->water.max_substeps,
-							 s->simulation.steps_per_frame),
+		.bounds_min = {-0.045f, 0.0f, -0.045f},
+		.bounds_max = {0.045f, 0.1f, 0.045f},
+		.max_substeps = thaw_water_substeps_per_call(s->water.max_substeps,
+							     s->simulation.steps_per_frame),
 	};
 	CHECK_OK(thaw_water_create(ice, &wp, &w, &err));
 	if (!w)
@@ -151,12 +151,12 @@ int main(void)
 	float y_bound = ice_top + HEIGHT_MARGIN_DX * w->dx;
 
 	struct thaw_thermal_params tp = {
-	    .dt = s->simulation.dt,
-	    .air_temperature = AIR_T,
-	    .air_h = AIR_H,
-	    .sources = s->sources,
-	    .source_count = s->source_count,
-	    .seed = 1,
+		.dt = s->simulation.dt,
+		.air_temperature = AIR_T,
+		.air_h = AIR_H,
+		.sources = s->sources,
+		.source_count = s->source_count,
+		.seed = 1,
 	};
 	int steps = s->simulation.steps_per_frame;
 	float worst_v = 0.0f, worst_y = wp.bounds_min[1];

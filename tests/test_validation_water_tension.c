@@ -89,14 +89,14 @@ int main(void)
 	struct thaw_error err = {0};
 	int side = 2 * BALL + 40;
 	struct thaw_water_params p = {
-	    .particle_volume = (float)(DX * DX * DX),
-	    .gravity = 1e-7f, /* 0 means the default 9.81 */
-	    .sound_speed = SOUND,
-	    /* the calls are never capped, but keep the density array the
-	     * last substep's: coasting would reuse it */
-	    .flags = THAW_WATER_NO_COAST,
-	    .bounds_max = {(float)(side * DX), (float)(side * DX), (float)(side * DX)},
-	    .capacity = 8 * BALL * BALL * BALL,
+		.particle_volume = (float)(DX * DX * DX),
+		.gravity = 1e-7f, /* 0 means the default 9.81 */
+		.sound_speed = SOUND,
+		/* the calls are never capped, but keep the density array the
+		 * last substep's: coasting would reuse it */
+		.flags = THAW_WATER_NO_COAST,
+		.bounds_max = {(float)(side * DX), (float)(side * DX), (float)(side * DX)},
+		.capacity = 8 * BALL * BALL * BALL,
 	};
 	struct thaw_water *w = NULL;
 	CHECK_OK(thaw_water_create(NULL, &p, &w, &err));

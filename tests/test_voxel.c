@@ -80,8 +80,9 @@ static void check_neighbours(const struct thaw_ice *ice)
 			memcpy(c, ice->ijk + 3 * p, sizeof(c));
 			c[k / 2] += (k & 1) ? 1 : -1;
 			int in = c[k / 2] >= 0 && c[k / 2] < ice->dims[k / 2];
-			int32_t owner = in ? ice->cell[c[0] + ice->dims[0] * (c[1] + ice->dims[1] * c[2])]
-			                   : -1;
+			int32_t owner =
+				in ? ice->cell[c[0] + ice->dims[0] * (c[1] + ice->dims[1] * c[2])]
+				   : -1;
 			if (q >= 0) {
 				bad += ice->nbr[6 * q + (k ^ 1)] != (int32_t)p;
 				bad += memcmp(ice->ijk + 3 * q, c, sizeof(c)) != 0;
@@ -119,8 +120,8 @@ static void test_box(void)
 	/* 32 cells exactly span the cube; rows along the face diagonals hit
 	 * the shared edges of its triangles. */
 	for (int meth = THAW_VOXEL_PARITY; meth <= THAW_VOXEL_WINDING; meth++) {
-		struct thaw_ice *ice = voxelize(m, (struct thaw_voxel_desc){.resolution = 32,
-		                                                            .method = meth});
+		struct thaw_ice *ice =
+			voxelize(m, (struct thaw_voxel_desc){.resolution = 32, .method = meth});
 		if (!ice)
 			continue;
 		CHECK(ice->count == 32 * 32 * 32);
@@ -144,7 +145,8 @@ static void test_box(void)
 		CHECK(ice->count == 120);
 		CHECK(ice->method == THAW_VOXEL_PARITY); /* auto, closed */
 		CHECK(ice->dims[0] == 12 && ice->dims[1] == 9 && ice->dims[2] == 7);
-		CHECK(ice->temperature[0] == 250.0f && ice->latent[0] == 0.0f && ice->water[0] == 0.0f);
+		CHECK(ice->temperature[0] == 250.0f && ice->latent[0] == 0.0f &&
+		      ice->water[0] == 0.0f);
 		CHECK(ice->alive[ice->count - 1] == 1);
 		CHECK(ice->density == 917.0f && ice->heat_capacity == 2090.0f &&
 		      ice->latent_heat == 333550.0f);
@@ -183,14 +185,15 @@ static void test_octahedron(void)
 				idx[3 * t + 2] = flip ? b : c;
 				t++;
 			}
-	struct thaw_mesh m = {.vertex_count = 6, .triangle_count = 8, .positions = pos, .indices = idx};
+	struct thaw_mesh m = {
+		.vertex_count = 6, .triangle_count = 8, .positions = pos, .indices = idx};
 	struct thaw_mesh_report r;
 	thaw_mesh_analyze(&m, &r);
 	CHECK(r.closed && r.volume > 0.0);
 	/* Integer points with |a| + |b| + |c| <= 3: 1 + 6 + 18 + 38. */
 	for (int meth = THAW_VOXEL_PARITY; meth <= THAW_VOXEL_WINDING; meth++) {
-		struct thaw_ice *ice = voxelize(&m, (struct thaw_voxel_desc){.resolution = 7,
-		                                                             .method = meth});
+		struct thaw_ice *ice =
+			voxelize(&m, (struct thaw_voxel_desc){.resolution = 7, .method = meth});
 		if (ice)
 			CHECK(ice->count == 63);
 		thaw_ice_free(ice);
@@ -233,10 +236,11 @@ static void test_closed_agree(void)
 		struct thaw_mesh *m = load(names[i], &r);
 		if (!m)
 			continue;
-		struct thaw_ice *p = voxelize(m, (struct thaw_voxel_desc){.resolution = 32,
-		                                                          .method = THAW_VOXEL_PARITY});
-		struct thaw_ice *w = voxelize(m, (struct thaw_voxel_desc){.resolution = 32,
-		                                                          .method = THAW_VOXEL_WINDING});
+		struct thaw_ice *p = voxelize(
+			m, (struct thaw_voxel_desc){.resolution = 32, .method = THAW_VOXEL_PARITY});
+		struct thaw_ice *w =
+			voxelize(m, (struct thaw_voxel_desc){.resolution = 32,
+							     .method = THAW_VOXEL_WINDING});
 		struct thaw_ice *a = voxelize(m, (struct thaw_voxel_desc){.resolution = 32});
 		if (p && w && a) {
 			CHECK(memcmp(p->dims, w->dims, sizeof(p->dims)) == 0);
@@ -276,8 +280,8 @@ static void test_bunny(void)
 		return;
 	CHECK(!r.closed);
 	struct thaw_ice *w = voxelize(m, (struct thaw_voxel_desc){.resolution = 64});
-	struct thaw_ice *p = voxelize(m, (struct thaw_voxel_desc){.resolution = 64,
-	                                                          .method = THAW_VOXEL_PARITY});
+	struct thaw_ice *p = voxelize(
+		m, (struct thaw_voxel_desc){.resolution = 64, .method = THAW_VOXEL_PARITY});
 	if (w && p) {
 		double vh = r.volume / ((double)w->h * w->h * w->h);
 		CHECK(w->method == THAW_VOXEL_WINDING); /* auto, open */
@@ -368,10 +372,10 @@ static void test_merge(void)
 	 * 16 shared. */
 	shift(a, 0.2f, 0.2f, 0.2f);
 	shift(b, 0.5f, 0.2f, 0.2f);
-	struct thaw_ice *pa = voxelize(a, (struct thaw_voxel_desc){.h = 0.1f, .snap = 1,
-	                                                           .temperature = 250});
-	struct thaw_ice *pb = voxelize(b, (struct thaw_voxel_desc){.h = 0.1f, .snap = 1,
-	                                                           .temperature = 260});
+	struct thaw_ice *pa =
+		voxelize(a, (struct thaw_voxel_desc){.h = 0.1f, .snap = 1, .temperature = 250});
+	struct thaw_ice *pb =
+		voxelize(b, (struct thaw_voxel_desc){.h = 0.1f, .snap = 1, .temperature = 260});
 	struct thaw_ice *merged = NULL;
 	if (pa && pb) {
 		CHECK(pa->count == 64 && pb->count == 64);
@@ -393,7 +397,7 @@ static void test_merge(void)
 			/* Heat can cross: the first body's cells link to the second's. */
 			int32_t q = merged->nbr[6 * p + 1];
 			joined += q >= 0 && merged->temperature[p] == 250.0f &&
-			          merged->temperature[q] == 260.0f;
+				  merged->temperature[q] == 260.0f;
 		}
 		CHECK(cold == 64);
 		CHECK(joined == 16);
@@ -428,7 +432,8 @@ static void test_errors(void)
 	struct thaw_ice *ice = NULL;
 	float pos[] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
 	uint32_t idx[] = {0, 1, 2}, bad[] = {0, 1, 3};
-	struct thaw_mesh tri = {.vertex_count = 3, .triangle_count = 1, .positions = pos, .indices = idx};
+	struct thaw_mesh tri = {
+		.vertex_count = 3, .triangle_count = 1, .positions = pos, .indices = idx};
 	struct thaw_mesh empty = {0};
 
 	CHECK(thaw_voxelize(&empty, NULL, &ice, &err) == THAW_ERR_MODEL);

@@ -46,15 +46,15 @@ static void test_params(void)
 	thaw_water_free(w);
 
 	struct thaw_water_params bad[] = {
-	    {.support = 5.0f},
-	    {.support = 1.0f},
-	    {.viscosity = -1.0f},
-	    {.alpha = 2.0f},
-	    {.cfl = 2.0f},
-	    {.flow_speed = -1.0f},
-	    {.max_substeps = -3},
-	    {.flags = 64},
-	    {.bounds_min = {0, 0, 0}, .bounds_max = {0.001f, 1, 1}},
+		{.support = 5.0f},
+		{.support = 1.0f},
+		{.viscosity = -1.0f},
+		{.alpha = 2.0f},
+		{.cfl = 2.0f},
+		{.flow_speed = -1.0f},
+		{.max_substeps = -3},
+		{.flags = 64},
+		{.bounds_min = {0, 0, 0}, .bounds_max = {0.001f, 1, 1}},
 	};
 	for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
 		w = NULL;
@@ -157,7 +157,8 @@ static void test_exact(void)
 	struct thaw_ice *ice = fixture_ice(10, 10, 10, fill, H, origin, 263.15f);
 	float v_d = thaw_thermal_melt_volume(ice);
 	for (uint32_t i = 0; i < ice->count; i++) {
-		ice->water[i] = (float)(2.0 * fixture_uniform(&seed) * fixture_uniform(&seed) * v_d);
+		ice->water[i] =
+			(float)(2.0 * fixture_uniform(&seed) * fixture_uniform(&seed) * v_d);
 		if (fixture_uniform(&seed) < 0.05)
 			ice->alive[i] = 0; /* removed by the thermal stage */
 	}
@@ -357,26 +358,26 @@ static void test_kernel(void)
  * 0.2 s (measured), where free slip keeps its 0.5 m/s.  The calls are
  * never capped, so all of each call is SPH.
  */
-#define SLIDE_V0    0.5f  /* m/s */
-#define SLIDE_TIME  0.2f  /* s */
+#define SLIDE_V0   0.5f /* m/s */
+#define SLIDE_TIME 0.2f /* s */
 /* m/s: no-slip, measured 0.1845 (docs/validation.md, docs/water.md).  The
  * speed falls as about exp(-t / t_f), t_f = 0.2 s; held to 3 %: a 5 %
  * change of the floor's friction moves it by 5 %, and a lone drop on a
  * wall is deterministic, and rounding moves it by far less. */
 #define SLIDE_SLOW     0.1845f
 #define SLIDE_SLOW_TOL 0.0055f
-#define SLIDE_KEEP  1e-3f /* m/s: free slip loses nothing but float rounding */
+#define SLIDE_KEEP     1e-3f /* m/s: free slip loses nothing but float rounding */
 static float slide(int flags)
 {
 	struct thaw_error err = {0};
 	struct thaw_water *w = NULL;
 	float dx = 0.9e-3f;
 	struct thaw_water_params p = {
-	    .particle_volume = dx * dx * dx,
-	    .bounds_min = {-0.2f, 0.0f, -0.01f},
-	    .bounds_max = {0.2f, 0.02f, 0.01f},
-	    .max_substeps = 100000,
-	    .flags = flags,
+		.particle_volume = dx * dx * dx,
+		.bounds_min = {-0.2f, 0.0f, -0.01f},
+		.bounds_max = {0.2f, 0.02f, 0.01f},
+		.max_substeps = 100000,
+		.flags = flags,
 	};
 	if (thaw_water_create(NULL, &p, &w, &err) != THAW_OK)
 		return -1.0f;

@@ -78,10 +78,12 @@ static void test_params(void)
 	CHECK(w && w->params.max_coast_rounds == 64);
 	thaw_water_free(w);
 	struct thaw_water_params bad[] = {
-	    {.particle_volume = 1e-9f, .bounds_max = {0.02f, 0.02f, 0.02f}, .max_coast_rounds = -1},
-	    {.particle_volume = 1e-9f,
-	     .bounds_max = {0.02f, 0.02f, 0.02f},
-	     .max_coast_rounds = 100001},
+		{.particle_volume = 1e-9f,
+		 .bounds_max = {0.02f, 0.02f, 0.02f},
+		 .max_coast_rounds = -1},
+		{.particle_volume = 1e-9f,
+		 .bounds_max = {0.02f, 0.02f, 0.02f},
+		 .max_coast_rounds = 100001},
 	};
 	for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
 		w = NULL;

@@ -18,43 +18,44 @@ static int thaw_test_failures;
 /* A part of the test could not run for want of a device (thaw_test_skip_part). */
 static int thaw_test_skipped;
 
-#define CHECK(cond)                                                          \
-	do {                                                                 \
-		if (!(cond)) {                                               \
-			fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, \
-			        __LINE__, #cond);                            \
-			thaw_test_failures++;                                \
-		}                                                            \
+#define CHECK(cond)                                                                                \
+	do {                                                                                       \
+		if (!(cond)) {                                                                     \
+			fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond);   \
+			thaw_test_failures++;                                                      \
+		}                                                                                  \
 	} while (0)
 
-#define CHECK_NEAR(a, b, tol)                                                \
-	do {                                                                 \
-		double a_ = (a), b_ = (b), t_ = (tol);                       \
-		if (!(fabs(a_ - b_) <= t_)) {                                \
-			fprintf(stderr, "%s:%d: CHECK_NEAR failed: %s = %.9g, %s = %.9g, tol %.3g\n", \
-			        __FILE__, __LINE__, #a, a_, #b, b_, t_);     \
-			thaw_test_failures++;                                \
-		}                                                            \
+#define CHECK_NEAR(a, b, tol)                                                                      \
+	do {                                                                                       \
+		double a_ = (a), b_ = (b), t_ = (tol);                                             \
+		if (!(fabs(a_ - b_) <= t_)) {                                                      \
+			fprintf(stderr,                                                            \
+				"%s:%d: CHECK_NEAR failed: %s = %.9g, %s = %.9g, tol %.3g\n",      \
+				__FILE__, __LINE__, #a, a_, #b, b_, t_);                           \
+			thaw_test_failures++;                                                      \
+		}                                                                                  \
 	} while (0)
 
-#define CHECK_OK(expr)                                                       \
-	do {                                                                 \
-		struct thaw_error e_ = {0};                                  \
-		(void)e_;                                                    \
-		int rc_ = (expr);                                            \
-		if (rc_ != 0) {                                              \
-			fprintf(stderr, "%s:%d: %s returned %d\n", __FILE__, __LINE__, #expr, rc_); \
-			thaw_test_failures++;                                \
-		}                                                            \
+#define CHECK_OK(expr)                                                                             \
+	do {                                                                                       \
+		struct thaw_error e_ = {0};                                                        \
+		(void)e_;                                                                          \
+		int rc_ = (expr);                                                                  \
+		if (rc_ != 0) {                                                                    \
+			fprintf(stderr, "%s:%d: %s returned %d\n", __FILE__, __LINE__, #expr,      \
+				rc_);                                                              \
+			thaw_test_failures++;                                                      \
+		}                                                                                  \
 	} while (0)
 
 /* Skip (exit 77) with a reason. */
-#define SKIP(...)                                                            \
-	do {                                                                 \
-		fprintf(stderr, "SKIP: ");                                   \
-		fprintf(stderr, __VA_ARGS__);                                \
-		fprintf(stderr, "\n");                                       \
-		exit(getenv("THAW_SKIP_IS_FAILURE") ? 1 : THAW_TEST_SKIP);   \
+#define SKIP(...)                                                                                  \
+	do {                                                                                       \
+		fprintf(stderr, "SKIP: ");                                                         \
+		fprintf(stderr, __VA_ARGS__);                                                      \
+		fprintf(stderr, "\n");                                                             \
+		exit(getenv("THAW_SKIP_IS_FAILURE") ? 1 : THAW_TEST_SKIP);                         \
 	} while (0)
 
 /* A part of the test (its CL half, say) cannot run because the device it

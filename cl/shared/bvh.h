@@ -29,25 +29,25 @@
 #endif
 
 #define THAW_BVH_VERTEX_FLOATS 6 /* px py pz nx ny nz */
-#define THAW_BVH_TRI_FLOATS (3 * THAW_BVH_VERTEX_FLOATS)
-#define THAW_BVH_SPHERE_FLOATS 4 /* centre x y z, radius (m) */
-#define THAW_BVH_MORTON_BITS 10  /* k of thesis 4.1.1, per axis: 30-bit codes */
-#define THAW_BVH_MORTON_CELLS (1 << THAW_BVH_MORTON_BITS)
+#define THAW_BVH_TRI_FLOATS    (3 * THAW_BVH_VERTEX_FLOATS)
+#define THAW_BVH_SPHERE_FLOATS 4  /* centre x y z, radius (m) */
+#define THAW_BVH_MORTON_BITS   10 /* k of thesis 4.1.1, per axis: 30-bit codes */
+#define THAW_BVH_MORTON_CELLS  (1 << THAW_BVH_MORTON_BITS)
 /* Node indices, ~primitive and the range search's i + lmax*d stay in int32. */
 #define THAW_BVH_MAX_PRIMS (1u << 28)
-#define THAW_BVH_MAX_TRIS THAW_BVH_MAX_PRIMS
+#define THAW_BVH_MAX_TRIS  THAW_BVH_MAX_PRIMS
 
 /* What the leaves are; a kernel argument, so one program builds both. */
-#define THAW_BVH_PRIM_TRI 0u    /* THAW_BVH_TRI_FLOATS per triangle */
+#define THAW_BVH_PRIM_TRI    0u /* THAW_BVH_TRI_FLOATS per triangle */
 #define THAW_BVH_PRIM_SPHERE 1u /* THAW_BVH_SPHERE_FLOATS per sphere */
 
 /* Radix sort (thesis 4.1.2): 4-bit digits, 8 passes cover 32 bits. */
-#define THAW_BVH_RADIX_BITS 4
-#define THAW_BVH_RADIX (1 << THAW_BVH_RADIX_BITS)
+#define THAW_BVH_RADIX_BITS  4
+#define THAW_BVH_RADIX	     (1 << THAW_BVH_RADIX_BITS)
 #define THAW_BVH_SORT_PASSES 8
-#define THAW_BVH_SORT_WG 64     /* work-items per sort work-group */
-#define THAW_BVH_SORT_ITEMS 64  /* consecutive keys per work-item */
-#define THAW_BVH_SORT_BLOCK (THAW_BVH_SORT_WG * THAW_BVH_SORT_ITEMS)
+#define THAW_BVH_SORT_WG     64 /* work-items per sort work-group */
+#define THAW_BVH_SORT_ITEMS  64 /* consecutive keys per work-item */
+#define THAW_BVH_SORT_BLOCK  (THAW_BVH_SORT_WG * THAW_BVH_SORT_ITEMS)
 
 /* 32 bytes; std430 reads it as { vec3 bmin; int left; vec3 bmax; int right; }. */
 struct thaw_bvh_node {
@@ -70,17 +70,23 @@ struct thaw_bvh_quant {
 #define THAW_BVH_COHERENT
 #endif
 
-THAW_KFN float thaw_bvh_minf(float a, float b) { return b < a ? b : a; }
-THAW_KFN float thaw_bvh_maxf(float a, float b) { return b > a ? b : a; }
+THAW_KFN float thaw_bvh_minf(float a, float b)
+{
+	return b < a ? b : a;
+}
+THAW_KFN float thaw_bvh_maxf(float a, float b)
+{
+	return b > a ? b : a;
+}
 THAW_KFN thaw_f3 thaw_bvh_min3(thaw_f3 a, thaw_f3 b)
 {
 	return thaw_f3_make(thaw_bvh_minf(a.x, b.x), thaw_bvh_minf(a.y, b.y),
-	                    thaw_bvh_minf(a.z, b.z));
+			    thaw_bvh_minf(a.z, b.z));
 }
 THAW_KFN thaw_f3 thaw_bvh_max3(thaw_f3 a, thaw_f3 b)
 {
 	return thaw_f3_make(thaw_bvh_maxf(a.x, b.x), thaw_bvh_maxf(a.y, b.y),
-	                    thaw_bvh_maxf(a.z, b.z));
+			    thaw_bvh_maxf(a.z, b.z));
 }
 
 THAW_KFN int thaw_bvh_clz32(thaw_u32 x)
@@ -139,7 +145,7 @@ THAW_KFN thaw_f3 thaw_bvh_vertex(const THAW_GLOBAL float *verts, thaw_u32 tri, i
 }
 
 THAW_KFN void thaw_bvh_tri_box(const THAW_GLOBAL float *verts, thaw_u32 tri, thaw_f3 *lo,
-                               thaw_f3 *hi)
+			       thaw_f3 *hi)
 {
 	thaw_f3 a = thaw_bvh_vertex(verts, tri, 0), b = thaw_bvh_vertex(verts, tri, 1);
 	thaw_f3 c = thaw_bvh_vertex(verts, tri, 2);
@@ -150,7 +156,7 @@ THAW_KFN void thaw_bvh_tri_box(const THAW_GLOBAL float *verts, thaw_u32 tri, tha
 /* Sphere i's box: centre -/+ radius on each axis.  A negative radius gives
  * an empty (inverted) box that no ray enters. */
 THAW_KFN void thaw_bvh_sphere_box(const THAW_GLOBAL float *spheres, thaw_u32 i, thaw_f3 *lo,
-                                  thaw_f3 *hi)
+				  thaw_f3 *hi)
 {
 	const THAW_GLOBAL float *s = spheres + (size_t)i * THAW_BVH_SPHERE_FLOATS;
 	float r = s[3];
@@ -160,7 +166,7 @@ THAW_KFN void thaw_bvh_sphere_box(const THAW_GLOBAL float *spheres, thaw_u32 i, 
 
 /* The AABB of primitive i of the given kind (thesis 4.1.1 and 5.5). */
 THAW_KFN void thaw_bvh_prim_box(const THAW_GLOBAL float *prims, thaw_u32 kind, thaw_u32 i,
-                                thaw_f3 *lo, thaw_f3 *hi)
+				thaw_f3 *lo, thaw_f3 *hi)
 {
 	if (kind == THAW_BVH_PRIM_SPHERE)
 		thaw_bvh_sphere_box(prims, i, lo, hi);
@@ -170,8 +176,7 @@ THAW_KFN void thaw_bvh_prim_box(const THAW_GLOBAL float *prims, thaw_u32 kind, t
 
 /* Representative point: a triangle's is the centre of its AABB (thesis
  * 4.1.1), a sphere's its own centre (thesis 5.5). */
-THAW_KFN thaw_f3 thaw_bvh_prim_centroid(const THAW_GLOBAL float *prims, thaw_u32 kind,
-                                        thaw_u32 i)
+THAW_KFN thaw_f3 thaw_bvh_prim_centroid(const THAW_GLOBAL float *prims, thaw_u32 kind, thaw_u32 i)
 {
 	if (kind == THAW_BVH_PRIM_SPHERE) {
 		const THAW_GLOBAL float *s = prims + (size_t)i * THAW_BVH_SPHERE_FLOATS;
@@ -184,7 +189,7 @@ THAW_KFN thaw_f3 thaw_bvh_prim_centroid(const THAW_GLOBAL float *prims, thaw_u32
 
 /* Thesis 4.1.1: Morton code of primitive i's representative point. */
 THAW_KFN thaw_u32 thaw_bvh_prim_morton(const THAW_GLOBAL float *prims, thaw_u32 kind, thaw_u32 i,
-                                       struct thaw_bvh_quant q)
+				       struct thaw_bvh_quant q)
 {
 	thaw_f3 c = thaw_bvh_prim_centroid(prims, kind, i);
 	thaw_u32 x = thaw_bvh_quantize(c.x, q.lo[0], q.scale[0]);
@@ -194,7 +199,7 @@ THAW_KFN thaw_u32 thaw_bvh_prim_morton(const THAW_GLOBAL float *prims, thaw_u32 
 }
 
 THAW_KFN thaw_u32 thaw_bvh_tri_morton(const THAW_GLOBAL float *verts, thaw_u32 tri,
-                                      struct thaw_bvh_quant q)
+				      struct thaw_bvh_quant q)
 {
 	return thaw_bvh_prim_morton(verts, THAW_BVH_PRIM_TRI, tri, q);
 }
@@ -226,8 +231,8 @@ THAW_KFN int thaw_bvh_delta(const THAW_GLOBAL thaw_u32 *keys, int n, int i, int 
  * its split γ.  Children come back as internal node indices, or as ~position
  * when the child is a single key (a leaf).
  */
-THAW_KFN void thaw_bvh_karras_children(const THAW_GLOBAL thaw_u32 *keys, int n, int i,
-                                       int *left, int *right)
+THAW_KFN void thaw_bvh_karras_children(const THAW_GLOBAL thaw_u32 *keys, int n, int i, int *left,
+				       int *right)
 {
 	int d = thaw_bvh_delta(keys, n, i, i + 1) > thaw_bvh_delta(keys, n, i, i - 1) ? 1 : -1;
 	int dmin = thaw_bvh_delta(keys, n, i, i - d);
@@ -254,7 +259,7 @@ THAW_KFN void thaw_bvh_karras_children(const THAW_GLOBAL thaw_u32 *keys, int n, 
 /* One child link of node i: records the parent and turns a leaf position
  * into ~primitive.  parent[] holds n-1 internal entries, then n leaf entries. */
 THAW_KFN thaw_i32 thaw_bvh_link(const THAW_GLOBAL thaw_u32 *vals, int n, int i, int c,
-                                THAW_GLOBAL thaw_i32 *parent)
+				THAW_GLOBAL thaw_i32 *parent)
 {
 	if (c >= 0) {
 		parent[c] = i;
@@ -266,8 +271,8 @@ THAW_KFN thaw_i32 thaw_bvh_link(const THAW_GLOBAL thaw_u32 *vals, int n, int i, 
 
 /* Topology of internal node i; also arms its visit counter for the bounds. */
 THAW_KFN void thaw_bvh_emit_node(const THAW_GLOBAL thaw_u32 *keys, const THAW_GLOBAL thaw_u32 *vals,
-                                 int n, int i, THAW_GLOBAL struct thaw_bvh_node *nodes,
-                                 THAW_GLOBAL thaw_i32 *parent, THAW_GLOBAL thaw_u32 *visits)
+				 int n, int i, THAW_GLOBAL struct thaw_bvh_node *nodes,
+				 THAW_GLOBAL thaw_i32 *parent, THAW_GLOBAL thaw_u32 *visits)
 {
 	int l, r;
 	thaw_bvh_karras_children(keys, n, i, &l, &r);
@@ -277,7 +282,7 @@ THAW_KFN void thaw_bvh_emit_node(const THAW_GLOBAL thaw_u32 *keys, const THAW_GL
 }
 
 THAW_KFN void thaw_bvh_store_box(THAW_BVH_COHERENT struct thaw_bvh_node *nodes, int p, thaw_f3 lo,
-                                 thaw_f3 hi)
+				 thaw_f3 hi)
 {
 	nodes[p].bmin[0] = lo.x;
 	nodes[p].bmin[1] = lo.y;
@@ -289,8 +294,8 @@ THAW_KFN void thaw_bvh_store_box(THAW_BVH_COHERENT struct thaw_bvh_node *nodes, 
 
 /* Box of child c: a primitive's from its data, a node's as stored. */
 THAW_KFN void thaw_bvh_child_box(const THAW_BVH_COHERENT struct thaw_bvh_node *nodes,
-                                 const THAW_GLOBAL float *prims, thaw_u32 kind, thaw_i32 c,
-                                 thaw_f3 *lo, thaw_f3 *hi)
+				 const THAW_GLOBAL float *prims, thaw_u32 kind, thaw_i32 c,
+				 thaw_f3 *lo, thaw_f3 *hi)
 {
 	if (c < 0) {
 		thaw_bvh_prim_box(prims, kind, (thaw_u32)~c, lo, hi);
@@ -303,7 +308,7 @@ THAW_KFN void thaw_bvh_child_box(const THAW_BVH_COHERENT struct thaw_bvh_node *n
 /* Box of node p from its children, left operand first: a fixed order keeps
  * the result bit-stable (the ordered min differs only on -0 vs +0). */
 THAW_KFN void thaw_bvh_merge_node(THAW_BVH_COHERENT struct thaw_bvh_node *nodes,
-                                  const THAW_GLOBAL float *prims, thaw_u32 kind, int p)
+				  const THAW_GLOBAL float *prims, thaw_u32 kind, int p)
 {
 	thaw_f3 la, ha, lb, hb;
 	thaw_bvh_child_box(nodes, prims, kind, nodes[p].left, &la, &ha);
@@ -329,9 +334,9 @@ THAW_KFN thaw_u32 thaw_bvh_visit(THAW_GLOBAL thaw_u32 *visits, int p)
 /* Bottom-up bounds from leaf position pos: the second arrival at a node has
  * both children finished, merges them and climbs on; the first stops. */
 THAW_KFN void thaw_bvh_climb(THAW_BVH_COHERENT struct thaw_bvh_node *nodes,
-                             const THAW_GLOBAL float *prims, thaw_u32 kind,
-                             const THAW_GLOBAL thaw_i32 *parent, THAW_GLOBAL thaw_u32 *visits,
-                             int n, int pos)
+			     const THAW_GLOBAL float *prims, thaw_u32 kind,
+			     const THAW_GLOBAL thaw_i32 *parent, THAW_GLOBAL thaw_u32 *visits,
+			     int n, int pos)
 {
 	int p = parent[n - 1 + pos];
 	for (;;) {
@@ -346,7 +351,7 @@ THAW_KFN void thaw_bvh_climb(THAW_BVH_COHERENT struct thaw_bvh_node *nodes,
 
 /* n == 1: one node whose both children are primitive 0. */
 THAW_KFN void thaw_bvh_single_node(THAW_GLOBAL struct thaw_bvh_node *nodes,
-                                   const THAW_GLOBAL float *prims, thaw_u32 kind)
+				   const THAW_GLOBAL float *prims, thaw_u32 kind)
 {
 	thaw_f3 lo, hi;
 	thaw_bvh_prim_box(prims, kind, 0, &lo, &hi);

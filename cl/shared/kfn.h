@@ -12,25 +12,25 @@
 #define THAW_CL_SHARED_KFN_H
 
 #ifdef __OPENCL_VERSION__
-#define THAW_KFN inline
-#define THAW_GLOBAL __global
+#define THAW_KFN      inline
+#define THAW_GLOBAL   __global
 #define THAW_CONSTANT __constant
 typedef uint thaw_u32;
 typedef int thaw_i32;
 typedef ulong thaw_u64;
-#define sqrtf sqrt
-#define cbrtf cbrt
-#define fminf fmin
-#define fmaxf fmax
-#define fabsf fabs
-#define floorf floor
-#define ceilf ceil
-#define powf pow
-#define expf exp
-#define logf log
-#define sinf sin
-#define cosf cos
-#define erff erf
+#define sqrtf	      sqrt
+#define cbrtf	      cbrt
+#define fminf	      fmin
+#define fmaxf	      fmax
+#define fabsf	      fabs
+#define floorf	      floor
+#define ceilf	      ceil
+#define powf	      pow
+#define expf	      exp
+#define logf	      log
+#define sinf	      sin
+#define cosf	      cos
+#define erff	      erf
 #define THAW_INFINITY INFINITY
 #else
 #include <math.h>
@@ -58,17 +58,38 @@ THAW_KFN thaw_f3 thaw_f3_make(float x, float y, float z)
 	r.z = z;
 	return r;
 }
-THAW_KFN thaw_f3 thaw_f3_add(thaw_f3 a, thaw_f3 b) { return thaw_f3_make(a.x + b.x, a.y + b.y, a.z + b.z); }
-THAW_KFN thaw_f3 thaw_f3_sub(thaw_f3 a, thaw_f3 b) { return thaw_f3_make(a.x - b.x, a.y - b.y, a.z - b.z); }
-THAW_KFN thaw_f3 thaw_f3_scale(thaw_f3 a, float s) { return thaw_f3_make(a.x * s, a.y * s, a.z * s); }
-THAW_KFN float thaw_f3_dot(thaw_f3 a, thaw_f3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+THAW_KFN thaw_f3 thaw_f3_add(thaw_f3 a, thaw_f3 b)
+{
+	return thaw_f3_make(a.x + b.x, a.y + b.y, a.z + b.z);
+}
+THAW_KFN thaw_f3 thaw_f3_sub(thaw_f3 a, thaw_f3 b)
+{
+	return thaw_f3_make(a.x - b.x, a.y - b.y, a.z - b.z);
+}
+THAW_KFN thaw_f3 thaw_f3_scale(thaw_f3 a, float s)
+{
+	return thaw_f3_make(a.x * s, a.y * s, a.z * s);
+}
+THAW_KFN float thaw_f3_dot(thaw_f3 a, thaw_f3 b)
+{
+	return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 THAW_KFN thaw_f3 thaw_f3_cross(thaw_f3 a, thaw_f3 b)
 {
 	return thaw_f3_make(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
 }
-THAW_KFN thaw_f3 thaw_f3_min(thaw_f3 a, thaw_f3 b) { return thaw_f3_make(fminf(a.x, b.x), fminf(a.y, b.y), fminf(a.z, b.z)); }
-THAW_KFN thaw_f3 thaw_f3_max(thaw_f3 a, thaw_f3 b) { return thaw_f3_make(fmaxf(a.x, b.x), fmaxf(a.y, b.y), fmaxf(a.z, b.z)); }
-THAW_KFN float thaw_f3_len(thaw_f3 a) { return sqrtf(thaw_f3_dot(a, a)); }
+THAW_KFN thaw_f3 thaw_f3_min(thaw_f3 a, thaw_f3 b)
+{
+	return thaw_f3_make(fminf(a.x, b.x), fminf(a.y, b.y), fminf(a.z, b.z));
+}
+THAW_KFN thaw_f3 thaw_f3_max(thaw_f3 a, thaw_f3 b)
+{
+	return thaw_f3_make(fmaxf(a.x, b.x), fmaxf(a.y, b.y), fmaxf(a.z, b.z));
+}
+THAW_KFN float thaw_f3_len(thaw_f3 a)
+{
+	return sqrtf(thaw_f3_dot(a, a));
+}
 THAW_KFN thaw_f3 thaw_f3_normalize(thaw_f3 a)
 {
 	float l = thaw_f3_len(a);

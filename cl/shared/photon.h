@@ -15,29 +15,29 @@
 #include "shared/kfn.h"
 
 #define THAW_PHOTON_RECTANGLE 0
-#define THAW_PHOTON_SPHERE 1
+#define THAW_PHOTON_SPHERE    1
 
 /* One source for one step, filled by src/thermal/thermal_photon.c.  The
  * photons sit on an n_a x n_b grid: rectangle, (u, v) cells of its face;
  * sphere, strata of theta x u = cos(phi) (Eq. 3.7).  4-byte members only. */
 struct thaw_photon_source {
-	thaw_i32 shape;  /* THAW_PHOTON_* */
-	thaw_u32 n_a;    /* rectangle: cells along edge u; sphere: theta strata */
-	thaw_u32 n_b;    /* rectangle: cells along edge v; sphere: u strata */
-	thaw_u32 key;    /* hash of seed, step and source: this step's jitter */
-	float inv_a;     /* 1 / n_a */
-	float inv_b;     /* 1 / n_b */
-	float radius;    /* sphere: r of Eq. 3.6, m */
-	float c[3];      /* rectangle: corner; sphere: centre P_0; m */
-	float u[3];      /* rectangle: full first edge, m */
-	float v[3];      /* rectangle: full second edge, m */
-	float n[3];      /* rectangle: emission direction (unit) */
+	thaw_i32 shape; /* THAW_PHOTON_* */
+	thaw_u32 n_a;	/* rectangle: cells along edge u; sphere: theta strata */
+	thaw_u32 n_b;	/* rectangle: cells along edge v; sphere: u strata */
+	thaw_u32 key;	/* hash of seed, step and source: this step's jitter */
+	float inv_a;	/* 1 / n_a */
+	float inv_b;	/* 1 / n_b */
+	float radius;	/* sphere: r of Eq. 3.6, m */
+	float c[3];	/* rectangle: corner; sphere: centre P_0; m */
+	float u[3];	/* rectangle: full first edge, m */
+	float v[3];	/* rectangle: full second edge, m */
+	float n[3];	/* rectangle: emission direction (unit) */
 };
 
 /* The voxel lattice as the walk sees it. */
 struct thaw_photon_grid {
 	float origin[3]; /* m: min corner */
-	float inv_h;     /* 1/m */
+	float inv_h;	 /* 1/m */
 	thaw_i32 dims[3];
 	thaw_i32 pad;
 };
@@ -79,15 +79,30 @@ THAW_KFN void thaw_photon_turn(float t, float *c, float *s)
 	int q = (int)floorf(x4 + 0.5f);
 	float x = (x4 - (float)q) * 1.57079632679f;
 	float x2 = x * x;
-	float sn = x * (1.0f + x2 * (-1.0f / 6.0f + x2 * (1.0f / 120.0f +
-	           x2 * (-1.0f / 5040.0f + x2 * (1.0f / 362880.0f)))));
-	float cs = 1.0f + x2 * (-0.5f + x2 * (1.0f / 24.0f + x2 * (-1.0f / 720.0f +
-	           x2 * (1.0f / 40320.0f + x2 * (-1.0f / 3628800.0f)))));
+	float sn = x * (1.0f + x2 * (-1.0f / 6.0f +
+				     x2 * (1.0f / 120.0f +
+					   x2 * (-1.0f / 5040.0f + x2 * (1.0f / 362880.0f)))));
+	float cs = 1.0f +
+		   x2 * (-0.5f + x2 * (1.0f / 24.0f +
+				       x2 * (-1.0f / 720.0f +
+					     x2 * (1.0f / 40320.0f + x2 * (-1.0f / 3628800.0f)))));
 	switch (q & 3) {
-	case 0: *c = cs; *s = sn; break;
-	case 1: *c = -sn; *s = cs; break;
-	case 2: *c = -cs; *s = -sn; break;
-	default: *c = sn; *s = -cs; break;
+	case 0:
+		*c = cs;
+		*s = sn;
+		break;
+	case 1:
+		*c = -sn;
+		*s = cs;
+		break;
+	case 2:
+		*c = -cs;
+		*s = -sn;
+		break;
+	default:
+		*c = sn;
+		*s = -cs;
+		break;
 	}
 }
 
@@ -101,7 +116,7 @@ THAW_KFN void thaw_photon_turn(float t, float *c, float *s)
  * direction D_p = P - P_0, i.e. B.
  */
 THAW_KFN void thaw_photon_emit(const struct thaw_photon_source *src, thaw_u32 p, thaw_f3 *pos,
-                               thaw_f3 *dir)
+			       thaw_f3 *dir)
 {
 	thaw_u32 a = p % src->n_a, b = p / src->n_a;
 	if (src->shape == THAW_PHOTON_RECTANGLE) {
@@ -110,8 +125,8 @@ THAW_KFN void thaw_photon_emit(const struct thaw_photon_source *src, thaw_u32 p,
 		thaw_u32 h2 = thaw_photon_hash(h ^ 0x68bc21ebu);
 		float fb = ((float)b + thaw_photon_unit(h2)) * src->inv_b;
 		*pos = thaw_f3_make(src->c[0] + fa * src->u[0] + fb * src->v[0],
-		                    src->c[1] + fa * src->u[1] + fb * src->v[1],
-		                    src->c[2] + fa * src->u[2] + fb * src->v[2]);
+				    src->c[1] + fa * src->u[1] + fb * src->v[1],
+				    src->c[2] + fa * src->u[2] + fb * src->v[2]);
 		*dir = thaw_f3_make(src->n[0], src->n[1], src->n[2]);
 		return;
 	}
@@ -124,7 +139,7 @@ THAW_KFN void thaw_photon_emit(const struct thaw_photon_source *src, thaw_u32 p,
 	/* Eq. 3.7: B = (sqrt(1 - u^2) cos theta, sqrt(1 - u^2) sin theta, u) */
 	*dir = thaw_f3_make(ring * c, ring * s, u);
 	*pos = thaw_f3_make(src->c[0] + src->radius * dir->x, src->c[1] + src->radius * dir->y,
-	                    src->c[2] + src->radius * dir->z);
+			    src->c[2] + src->radius * dir->z);
 }
 
 /*
@@ -134,8 +149,8 @@ THAW_KFN void thaw_photon_emit(const struct thaw_photon_source *src, thaw_u32 p,
  * first.  The walk is in lattice units, so a cell is [i, i + 1).
  */
 THAW_KFN thaw_i32 thaw_photon_march(const struct thaw_photon_grid *g, thaw_f3 pos, thaw_f3 dir,
-                                    const THAW_GLOBAL thaw_i32 *cell,
-                                    const THAW_GLOBAL unsigned char *alive)
+				    const THAW_GLOBAL thaw_i32 *cell,
+				    const THAW_GLOBAL unsigned char *alive)
 {
 	float o[3], d[3], inv[3], tmax[3], tdelta[3];
 	int c[3], step[3];
@@ -187,7 +202,7 @@ THAW_KFN thaw_i32 thaw_photon_march(const struct thaw_photon_grid *g, thaw_f3 po
 		if (j >= 0 && alive[j])
 			return j;
 		int a = tmax[0] <= tmax[1] ? (tmax[0] <= tmax[2] ? 0 : 2)
-		                           : (tmax[1] <= tmax[2] ? 1 : 2);
+					   : (tmax[1] <= tmax[2] ? 1 : 2);
 		if (tmax[a] > t1)
 			return -1;
 		c[a] += step[a];

@@ -194,11 +194,11 @@ THAW_KFN float thaw_surface_diff(const struct thaw_surface_k *k, const THAW_GLOB
 	p[axis] = p[axis] + 1 < k->dims[axis] ? p[axis] + 1 : p[axis];
 	q[axis] = q[axis] > 0 ? q[axis] - 1 : q[axis];
 	thaw_u32 a =
-	    ((thaw_u32)p[2] * (thaw_u32)k->dims[1] + (thaw_u32)p[1]) * (thaw_u32)k->dims[0] +
-	    (thaw_u32)p[0];
+		((thaw_u32)p[2] * (thaw_u32)k->dims[1] + (thaw_u32)p[1]) * (thaw_u32)k->dims[0] +
+		(thaw_u32)p[0];
 	thaw_u32 b =
-	    ((thaw_u32)q[2] * (thaw_u32)k->dims[1] + (thaw_u32)q[1]) * (thaw_u32)k->dims[0] +
-	    (thaw_u32)q[0];
+		((thaw_u32)q[2] * (thaw_u32)k->dims[1] + (thaw_u32)q[1]) * (thaw_u32)k->dims[0] +
+		(thaw_u32)q[0];
 	return field[a] - field[b];
 }
 
@@ -254,7 +254,7 @@ THAW_KFN void thaw_surface_emit_cell(const struct thaw_surface_k *k, const THAW_
 	thaw_i32 cx, cy, cz;
 	thaw_surface_cell_coords(k, cell, &cx, &cy, &cz);
 	const THAW_GLOBAL thaw_i32 *row =
-	    table + thaw_surface_case(k, field, cell) * THAW_SURFACE_STRIDE;
+		table + thaw_surface_case(k, field, cell) * THAW_SURFACE_STRIDE;
 	thaw_i32 n = row[0];
 	for (thaw_i32 i = 0; i < 3 * n; i++)
 		thaw_surface_edge_vertex(k, field, cx, cy, cz, row[1 + i], out + 6 * i);

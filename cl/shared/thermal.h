@@ -29,29 +29,29 @@ typedef uint8_t thaw_thermal_u8;
 
 /* Conduction models as the kernels see them (src/thermal/thermal.c maps
  * enum thaw_conduction onto these). */
-#define THAW_K_COND_NONE 0
-#define THAW_K_COND_SPH 1    /* Cleary & Monaghan, harmonic-mean k */
+#define THAW_K_COND_NONE   0
+#define THAW_K_COND_SPH	   1 /* Cleary & Monaghan, harmonic-mean k */
 #define THAW_K_COND_THESIS 2 /* Eq. 3.1 as printed: C_d of particle i */
 
 /* Per-call constants, filled by the host's one setup function
  * (src/thermal/thermal.c) for both paths.  4-byte members only, so the
  * layout is the same in C and OpenCL C and it travels as one argument. */
 struct thaw_thermal_k {
-	float dt;           /* s, one substep */
-	float t_air;        /* K */
+	float dt;	    /* s, one substep */
+	float t_air;	    /* K */
 	float air_coeff;    /* h_air h^2 dt: J/K per exposed face per substep */
-	float t_melt;       /* K, 273.15 */
-	float heat_cap;     /* C = c m = c rho h^3, J/K */
+	float t_melt;	    /* K, 273.15 */
+	float heat_cap;	    /* C = c m = c rho h^3, J/K */
 	float inv_heat_cap; /* 1/C */
-	float e_total;      /* J, Eq. 3.9: L m */
+	float e_total;	    /* J, Eq. 3.9: L m */
 	float inv_e_total;  /* 1/E_total */
-	float v_d;          /* m^3 of water one melted particle holds (docs/thermal.md) */
-	thaw_i32 cond;      /* THAW_K_COND_* */
-	thaw_i32 faces;     /* 1: every neighbour is a face one, reached through nbr[] */
+	float v_d;	    /* m^3 of water one melted particle holds (docs/thermal.md) */
+	thaw_i32 cond;	    /* THAW_K_COND_* */
+	thaw_i32 faces;	    /* 1: every neighbour is a face one, reached through nbr[] */
 	thaw_i32 offsets;   /* entries of the offset table when faces == 0 */
-	float w_face;       /* m: weight of a face neighbour when faces == 1 */
-	float k_ice;        /* W/(m K): conductivity of ice (thesis: rho c C_d) */
-	float k_water;      /* W/(m K): the same for a fully melted particle */
+	float w_face;	    /* m: weight of a face neighbour when faces == 1 */
+	float k_ice;	    /* W/(m K): conductivity of ice (thesis: rho c C_d) */
+	float k_water;	    /* W/(m K): the same for a fully melted particle */
 	thaw_i32 dims[3];   /* lattice cells */
 	thaw_i32 photons;   /* 1: photon_q[] holds heat for this substep */
 };
@@ -66,9 +66,9 @@ struct thaw_thermal_offset {
 
 /* What one work-group of the CL tally adds up; the C twin sums in double. */
 struct thaw_thermal_partial {
-	float heat;       /* J taken up by the particles: C dT + dE */
-	float water;      /* m^3 held by the particles removed */
-	float residual;   /* J computed but not yet in the float state */
+	float heat;	  /* J taken up by the particles: C dT + dE */
+	float water;	  /* m^3 held by the particles removed */
+	float residual;	  /* J computed but not yet in the float state */
 	thaw_u32 removed; /* particles removed */
 };
 
@@ -120,15 +120,12 @@ THAW_KFN float thaw_thermal_pair_k(const struct thaw_thermal_k *k, float ki, flo
 
 /* Eq. 3.1 (thesis) or its SPH form, times C: heat in joules that particle i
  * at temperature ti takes from its live lattice neighbours this substep. */
-THAW_KFN float thaw_thermal_conduction(const struct thaw_thermal_k *k,
-                                       THAW_CONSTANT struct thaw_thermal_offset *offs,
-                                       thaw_u32 i, float ti, float ki,
-                                       const THAW_GLOBAL thaw_i32 *ijk,
-                                       const THAW_GLOBAL thaw_i32 *cell,
-                                       const THAW_GLOBAL thaw_i32 *nbr,
-                                       const THAW_GLOBAL float *temperature,
-                                       const THAW_GLOBAL float *latent,
-                                       const THAW_GLOBAL thaw_thermal_u8 *alive)
+THAW_KFN float
+thaw_thermal_conduction(const struct thaw_thermal_k *k,
+			THAW_CONSTANT struct thaw_thermal_offset *offs, thaw_u32 i, float ti,
+			float ki, const THAW_GLOBAL thaw_i32 *ijk, const THAW_GLOBAL thaw_i32 *cell,
+			const THAW_GLOBAL thaw_i32 *nbr, const THAW_GLOBAL float *temperature,
+			const THAW_GLOBAL float *latent, const THAW_GLOBAL thaw_thermal_u8 *alive)
 {
 	float sum = 0.0f;
 	int sph = k->cond == THAW_K_COND_SPH;
@@ -161,7 +158,7 @@ THAW_KFN float thaw_thermal_conduction(const struct thaw_thermal_k *k,
 /* Thesis 3.3 step 2 for particle i's own list: a removed particle is
  * nobody's neighbour.  Writes only what changes, to spare the traffic. */
 THAW_KFN void thaw_thermal_prune_neighbours(thaw_u32 i, THAW_GLOBAL thaw_i32 *nbr,
-                                            const THAW_GLOBAL thaw_thermal_u8 *alive)
+					    const THAW_GLOBAL thaw_thermal_u8 *alive)
 {
 	for (int k = 0; k < 6; k++) {
 		thaw_i32 j = nbr[6 * i + k];
@@ -176,14 +173,12 @@ THAW_KFN void thaw_thermal_prune_neighbours(thaw_u32 i, THAW_GLOBAL thaw_i32 *nb
  * this substep's heat.  The air part alone goes to *air for the energy
  * account.  Photon heat is taken once and cleared.
  */
-THAW_KFN float thaw_thermal_gather(const struct thaw_thermal_k *k,
-                                   THAW_CONSTANT struct thaw_thermal_offset *offs, thaw_u32 i,
-                                   const THAW_GLOBAL thaw_i32 *ijk,
-                                   const THAW_GLOBAL thaw_i32 *cell, THAW_GLOBAL thaw_i32 *nbr,
-                                   const THAW_GLOBAL float *temperature,
-                                   const THAW_GLOBAL float *latent,
-                                   const THAW_GLOBAL thaw_thermal_u8 *alive,
-                                   THAW_GLOBAL float *photon_q, float *air)
+THAW_KFN float
+thaw_thermal_gather(const struct thaw_thermal_k *k, THAW_CONSTANT struct thaw_thermal_offset *offs,
+		    thaw_u32 i, const THAW_GLOBAL thaw_i32 *ijk, const THAW_GLOBAL thaw_i32 *cell,
+		    THAW_GLOBAL thaw_i32 *nbr, const THAW_GLOBAL float *temperature,
+		    const THAW_GLOBAL float *latent, const THAW_GLOBAL thaw_thermal_u8 *alive,
+		    THAW_GLOBAL float *photon_q, float *air)
 {
 	thaw_thermal_prune_neighbours(i, nbr, alive);
 	float t = temperature[i];
@@ -198,7 +193,7 @@ THAW_KFN float thaw_thermal_gather(const struct thaw_thermal_k *k,
 	}
 	if (k->cond != THAW_K_COND_NONE)
 		q += thaw_thermal_conduction(k, offs, i, t, thaw_thermal_phase_k(k, latent[i]), ijk,
-		                             cell, nbr, temperature, latent, alive);
+					     cell, nbr, temperature, latent, alive);
 	*air = a;
 	return q;
 }
@@ -211,7 +206,7 @@ THAW_KFN float thaw_thermal_gather(const struct thaw_thermal_k *k,
  * Returns 1 when the particle has melted (E_ratio >= 1).
  */
 THAW_KFN int thaw_thermal_apply_heat(const struct thaw_thermal_k *k, float q, float *t, float *e,
-                                     float *w)
+				     float *w)
 {
 	float t0 = *t, e0 = *e;
 	float r0 = thaw_thermal_energy_ratio(k, e0);
@@ -241,8 +236,8 @@ THAW_KFN int thaw_thermal_apply_heat(const struct thaw_thermal_k *k, float q, fl
 
 /* Heat a particle took up between two states: C dT + dE, the balance that
  * Eq. 3.4 and Eq. 3.8 split between them. */
-THAW_KFN float thaw_thermal_heat_taken(const struct thaw_thermal_k *k, float t0, float e0,
-                                       float t1, float e1)
+THAW_KFN float thaw_thermal_heat_taken(const struct thaw_thermal_k *k, float t0, float e0, float t1,
+				       float e1)
 {
 	return k->heat_cap * (t1 - t0) + (e1 - e0);
 }
@@ -255,9 +250,9 @@ THAW_KFN float thaw_thermal_heat_taken(const struct thaw_thermal_k *k, float t0,
  * state took, for the C twin's account.
  */
 THAW_KFN float thaw_thermal_apply(const struct thaw_thermal_k *k, thaw_u32 i, float q,
-                                  THAW_GLOBAL float *carry, THAW_GLOBAL float *temperature,
-                                  THAW_GLOBAL float *latent, THAW_GLOBAL float *water,
-                                  THAW_GLOBAL thaw_thermal_u8 *alive)
+				  THAW_GLOBAL float *carry, THAW_GLOBAL float *temperature,
+				  THAW_GLOBAL float *latent, THAW_GLOBAL float *water,
+				  THAW_GLOBAL thaw_thermal_u8 *alive)
 {
 	float t0 = temperature[i], e0 = latent[i];
 	float t = t0, e = e0, w = water[i];
@@ -275,9 +270,10 @@ THAW_KFN float thaw_thermal_apply(const struct thaw_thermal_k *k, thaw_u32 i, fl
 
 /* What particle i adds to a call's totals, from its state at the start of
  * the call (t0, e0, alive0) and now. */
-THAW_KFN struct thaw_thermal_partial thaw_thermal_tally_particle(
-	const struct thaw_thermal_k *k, float t0, float e0, int alive0, float t1, float e1,
-	float w1, int alive1, float carry)
+THAW_KFN struct thaw_thermal_partial thaw_thermal_tally_particle(const struct thaw_thermal_k *k,
+								 float t0, float e0, int alive0,
+								 float t1, float e1, float w1,
+								 int alive1, float carry)
 {
 	struct thaw_thermal_partial p;
 	int gone = alive0 && !alive1;

@@ -187,8 +187,8 @@ THAW_KFN float thaw_water_coast(const struct thaw_water_k *k, thaw_u32 i, float 
 	float di2 = thaw_water_coast_ice2(k, xi, ri * ri, cell, alive);
 	if (di2 < ri * ri)
 		return clock;
-	float s =
-	    fminf(0.5f * k->radius, fminf(0.5f * (sqrtf(dw2) - k->radius), sqrtf(di2) - k->radius));
+	float s = fminf(0.5f * k->radius,
+			fminf(0.5f * (sqrtf(dw2) - k->radius), sqrtf(di2) - k->radius));
 	if (!(s >= smin))
 		return clock;
 	float g = k->gravity, sp = sqrtf(thaw_f3_dot(vi, vi));
@@ -198,7 +198,7 @@ THAW_KFN float thaw_water_coast(const struct thaw_water_k *k, thaw_u32 i, float 
 	int hit = -1;
 	for (int a = 0; a < 3; a++) {
 		float t =
-		    thaw_water_coast_plane(u[a], a == 1 ? g : 0.0f, p[a] - lo[a], hi[a] - p[a]);
+			thaw_water_coast_plane(u[a], a == 1 ? g : 0.0f, p[a] - lo[a], hi[a] - p[a]);
 		if (t < tw) {
 			tw = t;
 			hit = a;

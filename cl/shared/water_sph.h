@@ -131,8 +131,8 @@ THAW_KFN thaw_i32 thaw_water_cell_near(const struct thaw_water_k *k, thaw_f3 x, 
  * last sort) lies within dx of it.  A particle born on top of another (a
  * drop still hanging where the last one was shed) gives a density error
  * that Tait and the contact force turn into metres per second; its water
- * waits on the ice instead (up to THAW_WATER_WAIT_MAX V_d).  Since the sort each particle has moved less
- * than R/2 (the CFL bound), so the cells around p's hold every candidate.
+ * waits on the ice instead (up to THAW_WATER_WAIT_MAX V_d).  Since the sort each particle has moved
+ * less than R/2 (the CFL bound), so the cells around p's hold every candidate.
  */
 THAW_KFN int thaw_water_birth_free(const struct thaw_water_k *k, thaw_f3 p,
 				   const THAW_GLOBAL float *pos, const THAW_GLOBAL thaw_u32 *pvq,
@@ -178,8 +178,8 @@ THAW_KFN void thaw_water_sort_cell(thaw_u32 begin, thaw_u32 end, THAW_GLOBAL tha
 
 /* Range of lattice cells whose ice particle centre can be within radius of
  * x on one axis (empty when x is far from the lattice). */
-THAW_KFN void thaw_water_ice_range_r(const struct thaw_water_k *k, float x, int axis,
-				     float radius, thaw_i32 *lo, thaw_i32 *hi)
+THAW_KFN void thaw_water_ice_range_r(const struct thaw_water_k *k, float x, int axis, float radius,
+				     thaw_i32 *lo, thaw_i32 *hi)
 {
 	float u = (x - k->lorigin[axis]) * k->inv_h_ice - 0.5f;
 	float r = radius * k->inv_h_ice;
@@ -234,14 +234,15 @@ THAW_KFN void thaw_water_density(const struct thaw_water_k *k, thaw_u32 i,
 								for (int ox = (oy || oz) ? 0 : 1;
 								     ox < nx; ox++) {
 									d = thaw_f3_sub(
-									    xi,
-									    thaw_f3_make(cx_[ox],
-											 cy_[oy],
-											 cz_[oz]));
+										xi,
+										thaw_f3_make(
+											cx_[ox],
+											cy_[oy],
+											cz_[oz]));
 									r2 = thaw_f3_dot(d, d);
 									if (r2 < k->radius2)
 										wj += thaw_water_w(
-										    k, r2);
+											k, r2);
 								}
 					}
 					water += (float)pvq[j] * wj;
@@ -330,7 +331,7 @@ THAW_KFN thaw_f3 thaw_water_image_force(const struct thaw_water_k *k, thaw_i32 n
 					continue;
 				float g = thaw_water_grad(k, r2);
 				thaw_f3 vm =
-				    thaw_f3_make(vj.x * sx[ox], vj.y * sy[oy], vj.z * sz[oz]);
+					thaw_f3_make(vj.x * sx[ox], vj.y * sy[oy], vj.z * sz[oz]);
 				acc = thaw_f3_add(acc, thaw_f3_scale(d, mp * g));
 				float f = r2 / (r2 + k->eta2);
 				float visc = mn * k->nu * g * f;
@@ -339,7 +340,7 @@ THAW_KFN thaw_f3 thaw_water_image_force(const struct thaw_water_k *k, thaw_i32 n
 					/* v_m - v_ns: twice the image's tangential velocity */
 					thaw_f3 slip = thaw_f3_make(2.0f * vm.x, 0.0f, 2.0f * vm.z);
 					acc = thaw_f3_sub(
-					    acc, thaw_f3_scale(slip, mn * k->nu_wall * g * f));
+						acc, thaw_f3_scale(slip, mn * k->nu_wall * g * f));
 				}
 			}
 	return acc;
@@ -386,9 +387,10 @@ THAW_KFN void thaw_water_force(const struct thaw_water_k *k, thaw_u32 i,
 					      nij = inv_rho_i + 1.0f / density[j];
 					/* images: pressure and viscosity, no tension */
 					if (near)
-						acc = thaw_f3_add(acc, thaw_water_image_force(
-									   k, near, xi, vi, xj, vj,
-									   m * pij, m * nij));
+						acc = thaw_f3_add(
+							acc, thaw_water_image_force(k, near, xi, vi,
+										    xj, vj, m * pij,
+										    m * nij));
 					if (j == i)
 						continue;
 					if (r2 < k->tie2) {
@@ -407,13 +409,15 @@ THAW_KFN void thaw_water_force(const struct thaw_water_k *k, thaw_u32 i,
 					if (tension) {
 						float q = 1.0f - r * k->inv_radius;
 						acc = thaw_f3_sub(
-						    acc, thaw_f3_scale(d, k->k_water * q * q /
-									      (r2 + k->eps2)));
+							acc,
+							thaw_f3_scale(d, k->k_water * q * q /
+										 (r2 + k->eps2)));
 					}
 					if (r < k->water_r0) {
 						float vn = thaw_f3_dot(vij, d) / r;
-						float rep = thaw_water_contact(
-						    r, k->water_r0, k->water_a, k->water_damp, vn);
+						float rep = thaw_water_contact(r, k->water_r0,
+									       k->water_a,
+									       k->water_damp, vn);
 						acc = thaw_f3_add(acc, thaw_f3_scale(d, rep / r));
 					}
 				}
@@ -436,18 +440,19 @@ THAW_KFN void thaw_water_force(const struct thaw_water_k *k, thaw_u32 i,
 				acc = thaw_f3_add(acc,
 						  thaw_f3_scale(d, k->mass_ice * 2.0f * pr_i * g));
 				acc = thaw_f3_sub(
-				    acc, thaw_f3_scale(vi, visc_ice * g * (r2 / (r2 + k->eta2))));
+					acc,
+					thaw_f3_scale(vi, visc_ice * g * (r2 / (r2 + k->eta2))));
 				if (tension) {
 					float q = 1.0f - r * k->inv_radius;
 					/* Eq. 3.14, water-ice */
-					acc =
-					    thaw_f3_sub(acc, thaw_f3_scale(d, k->k_ice * q * q /
-										  (r2 + k->eps2)));
+					acc = thaw_f3_sub(acc,
+							  thaw_f3_scale(d, k->k_ice * q * q /
+										   (r2 + k->eps2)));
 				}
 				if (r < k->ice_r0 && r > 0.0f) {
-					float rep =
-					    thaw_water_contact(r, k->ice_r0, k->ice_a, k->ice_damp,
-							       thaw_f3_dot(vi, d) / r);
+					float rep = thaw_water_contact(r, k->ice_r0, k->ice_a,
+								       k->ice_damp,
+								       thaw_f3_dot(vi, d) / r);
 					acc = thaw_f3_add(acc, thaw_f3_scale(d, rep / r));
 				}
 			}
@@ -458,9 +463,9 @@ THAW_KFN void thaw_water_force(const struct thaw_water_k *k, thaw_u32 i,
 		float p = a == 0 ? xi.x : a == 1 ? xi.y : xi.z;
 		float vn = a == 0 ? vi.x : a == 1 ? vi.y : vi.z;
 		wall[a] +=
-		    thaw_water_contact(p - k->bmin[a], k->wall_r0, k->wall_a, k->wall_damp, vn);
-		wall[a] -=
-		    thaw_water_contact(k->bmax[a] - p, k->wall_r0, k->wall_a, k->wall_damp, -vn);
+			thaw_water_contact(p - k->bmin[a], k->wall_r0, k->wall_a, k->wall_damp, vn);
+		wall[a] -= thaw_water_contact(k->bmax[a] - p, k->wall_r0, k->wall_a, k->wall_damp,
+					      -vn);
 	}
 	acc = thaw_f3_add(acc, thaw_f3_make(wall[0], wall[1] - k->gravity, wall[2]));
 

@@ -132,7 +132,7 @@ THAW_KFN thaw_i32 thaw_water_transfer_particle(const struct thaw_water_k *k, tha
 	thaw_water_i64 weight_sum = 0;
 	for (thaw_i32 m = 0; m < n; m++)
 		weight_sum +=
-		    (thaw_water_i64)(vq[target[m]] > 0 ? vq[target[m]] : 0) + k->film_floor;
+			(thaw_water_i64)(vq[target[m]] > 0 ? vq[target[m]] : 0) + k->film_floor;
 	thaw_i32 given = 0;
 	for (thaw_i32 m = 0; m < n; m++) {
 		thaw_i32 theirs = vq[target[m]];
@@ -342,7 +342,8 @@ THAW_KFN int thaw_water_absorb(const struct thaw_water_k *k, thaw_u32 p,
  * returns how many (0-5).
  */
 THAW_KFN int thaw_water_drip_faces(const struct thaw_water_k *k, thaw_u32 i, thaw_i32 flags,
-				   const THAW_GLOBAL thaw_i32 *ijk, const THAW_GLOBAL thaw_i32 *cell,
+				   const THAW_GLOBAL thaw_i32 *ijk,
+				   const THAW_GLOBAL thaw_i32 *cell,
 				   const THAW_GLOBAL thaw_water_u8 *alive, int *faces)
 {
 	thaw_i32 side = flags >> THAW_WATER_F_DRIP_SHIFT & 15;
@@ -377,9 +378,9 @@ THAW_KFN int thaw_water_drip_face(const struct thaw_water_k *k, thaw_u32 i, thaw
 THAW_KFN void thaw_water_drip_start(const struct thaw_water_k *k, thaw_i32 x, thaw_i32 y,
 				    thaw_i32 z, int f, thaw_f3 *p, thaw_f3 *v)
 {
-	thaw_f3 dir =
-	    f == 4 ? thaw_f3_make(0.0f, -1.0f, 0.0f)
-		   : thaw_f3_make((float)thaw_water_face_dx(f), 0.0f, (float)thaw_water_face_dz(f));
+	thaw_f3 dir = f == 4 ? thaw_f3_make(0.0f, -1.0f, 0.0f)
+			     : thaw_f3_make((float)thaw_water_face_dx(f), 0.0f,
+					    (float)thaw_water_face_dz(f));
 	thaw_f3 c = thaw_water_cell_centre(k, x, y, z);
 	*p = thaw_water_clamp_domain(k, thaw_f3_add(c, thaw_f3_scale(dir, k->h_ice)));
 	*v = thaw_f3_scale(dir, k->launch_speed);
@@ -399,7 +400,8 @@ THAW_KFN thaw_u32 thaw_water_birth_slot(const struct thaw_water_k *k, thaw_i32 x
 	thaw_i32 bx = x + (f < 4 ? thaw_water_face_dx(f) : 0) + 1;
 	thaw_i32 by = y - (f == 4) + 1;
 	thaw_i32 bz = z + (f < 4 ? thaw_water_face_dz(f) : 0) + 1;
-	return ((thaw_u32)bz * (thaw_u32)(k->lat[1] + 2) + (thaw_u32)by) * (thaw_u32)(k->lat[0] + 2) +
+	return ((thaw_u32)bz * (thaw_u32)(k->lat[1] + 2) + (thaw_u32)by) *
+		       (thaw_u32)(k->lat[0] + 2) +
 	       (thaw_u32)bx;
 }
 
@@ -467,9 +469,9 @@ THAW_KFN void thaw_water_drip_claim(const struct thaw_water_k *k, thaw_u32 i, th
 	int f = thaw_water_drip_pick(k, i, q, flags, ijk, cell, alive, pos, pvq, cell_start, &p,
 				     &v);
 	if (f >= 0)
-		THAW_WATER_ATOMIC_MIN(
-		    &claim[thaw_water_birth_slot(k, ijk[3 * i], ijk[3 * i + 1], ijk[3 * i + 2], f)],
-		    i);
+		THAW_WATER_ATOMIC_MIN(&claim[thaw_water_birth_slot(k, ijk[3 * i], ijk[3 * i + 1],
+								   ijk[3 * i + 2], f)],
+				      i);
 }
 
 #endif

@@ -56,26 +56,26 @@ uint32_t thaw_bvh_node_count(uint32_t tri_count);
  * bounds that are not finite with bmin <= bmax; THAW_ERR_NOMEM.
  */
 enum thaw_status thaw_bvh_build_ref(const float *verts, uint32_t tri_count, const float bmin[3],
-                                    const float bmax[3], struct thaw_bvh_node *nodes,
-                                    struct thaw_error *err);
+				    const float bmax[3], struct thaw_bvh_node *nodes,
+				    struct thaw_error *err);
 
 /** The same over n spheres (4 floats each): nodes has thaw_bvh_node_count(n)
  *  entries.  Errors as thaw_bvh_build_ref (THAW_BVH_MAX_PRIMS spheres). */
 enum thaw_status thaw_bvh_build_spheres_ref(const float *spheres, uint32_t n, const float bmin[3],
-                                            const float bmax[3], struct thaw_bvh_node *nodes,
-                                            struct thaw_error *err);
+					    const float bmax[3], struct thaw_bvh_node *nodes,
+					    struct thaw_error *err);
 
 /** Stable ascending sort of (keys, vals) pairs by key, in place, on the CPU:
  *  the order the OpenCL sort produces.  THAW_ERR_NOMEM. */
 enum thaw_status thaw_bvh_sort_ref(uint32_t *keys, uint32_t *vals, uint32_t n,
-                                   struct thaw_error *err);
+				   struct thaw_error *err);
 
 struct thaw_bvh_cl;
 
 /** Compile the kernels on cl (borrowed; must outlive the builder).  Caller
  *  owns *out (thaw_bvh_cl_destroy). */
 enum thaw_status thaw_bvh_cl_create(struct thaw_cl *cl, struct thaw_bvh_cl **out,
-                                    struct thaw_error *err);
+				    struct thaw_error *err);
 
 /**
  * Enqueue the whole build on cl's in-order queue: verts (tri_count * 18
@@ -86,8 +86,8 @@ enum thaw_status thaw_bvh_cl_create(struct thaw_cl *cl, struct thaw_bvh_cl **out
  * thaw_bvh_build_ref, plus THAW_ERR_DEVICE.
  */
 enum thaw_status thaw_bvh_cl_build(struct thaw_bvh_cl *bc, cl_mem verts, uint32_t tri_count,
-                                   const float bmin[3], const float bmax[3], cl_mem nodes,
-                                   struct thaw_error *err);
+				   const float bmin[3], const float bmax[3], cl_mem nodes,
+				   struct thaw_error *err);
 
 /**
  * The same over n spheres (cl_mem of 4 floats each); nodes bit-identical to
@@ -97,13 +97,13 @@ enum thaw_status thaw_bvh_cl_build(struct thaw_bvh_cl *bc, cl_mem verts, uint32_
  * other.
  */
 enum thaw_status thaw_bvh_cl_build_spheres(struct thaw_bvh_cl *bc, cl_mem spheres, uint32_t n,
-                                           const float bmin[3], const float bmax[3], cl_mem nodes,
-                                           struct thaw_error *err);
+					   const float bmin[3], const float bmax[3], cl_mem nodes,
+					   struct thaw_error *err);
 
 /** Enqueue the stable radix sort of n (keys, vals) uint pairs in place (the
  *  build's own sort, exposed for tests and other LBVHs).  No wait. */
 enum thaw_status thaw_bvh_cl_sort(struct thaw_bvh_cl *bc, cl_mem keys, cl_mem vals, uint32_t n,
-                                  struct thaw_error *err);
+				  struct thaw_error *err);
 
 /** Release kernels and scratch; accepts NULL. */
 void thaw_bvh_cl_destroy(struct thaw_bvh_cl *bc);

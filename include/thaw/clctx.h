@@ -45,7 +45,7 @@ struct thaw_cl_desc {
 /** Create a context and an in-order queue.  THAW_ERR_NO_DEVICE if no OpenCL
  *  platform or device exists. Caller owns *out (thaw_cl_destroy). */
 enum thaw_status thaw_cl_create(const struct thaw_cl_desc *desc, struct thaw_cl **out,
-                                struct thaw_error *err);
+				struct thaw_error *err);
 void thaw_cl_destroy(struct thaw_cl *cl);
 
 cl_context thaw_cl_context(const struct thaw_cl *cl);
@@ -62,12 +62,12 @@ const char *thaw_cl_describe(const struct thaw_cl *cl);
  * *out (clReleaseProgram).
  */
 enum thaw_status thaw_cl_build(struct thaw_cl *cl, const char *source, const char *filename,
-                               const char *options, cl_program *out, struct thaw_error *err);
+			       const char *options, cl_program *out, struct thaw_error *err);
 
 /** Create kernels by name: names[i] -> out[i].  On failure releases what it
  *  made. */
 enum thaw_status thaw_cl_kernels(cl_program prog, const char *const *names, int count,
-                                 cl_kernel *out, struct thaw_error *err);
+				 cl_kernel *out, struct thaw_error *err);
 
 /** Describe a CL error code ("CL_OUT_OF_RESOURCES"). */
 const char *thaw_cl_strerror(cl_int rc);
@@ -102,10 +102,10 @@ enum thaw_status thaw_cl_launch(struct thaw_cl *cl, cl_kernel kernel, size_t n,
 /* thaw_cl_launch with the argument list written out, in parameter order:
  *   THAW_CL_LAUNCH(cl, k, n, err, THAW_CL_ARG(n), THAW_CL_ARG(buf), ...) */
 #define THAW_CL_LAUNCH(cl, kernel, n, err, ...)                                                    \
-	thaw_cl_launch(                                                                            \
-	    (cl), (kernel), (n), (const struct thaw_cl_arg[]){__VA_ARGS__},                        \
-	    (int)(sizeof((const struct thaw_cl_arg[]){__VA_ARGS__}) / sizeof(struct thaw_cl_arg)), \
-	    (err))
+	thaw_cl_launch((cl), (kernel), (n), (const struct thaw_cl_arg[]){__VA_ARGS__},             \
+		       (int)(sizeof((const struct thaw_cl_arg[]){__VA_ARGS__}) /                   \
+			     sizeof(struct thaw_cl_arg)),                                          \
+		       (err))
 
 /*
  * Exclusive prefix sum of cl_uints in a device buffer, in place, modulo

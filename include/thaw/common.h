@@ -20,27 +20,27 @@
 #include <stdio.h>
 
 /* X(name, exit code, description): one list, so enum and table agree. */
-#define THAW_STATUS_LIST(X)                                                  \
-	X(THAW_OK, 0, "ok")                                                  \
-	X(THAW_ERR_SYNTAX, 2, "syntax error")                                \
-	X(THAW_ERR_KEY, 2, "unknown key")                                    \
-	X(THAW_ERR_TYPE, 2, "wrong type")                                    \
-	X(THAW_ERR_RANGE, 2, "value out of range")                           \
-	X(THAW_ERR_USAGE, 2, "bad command line")                             \
-	X(THAW_ERR_IO, 2, "cannot open or create file")                      \
-	X(THAW_ERR_WRITE, 3, "cannot write output")                          \
-	X(THAW_ERR_MODEL, 2, "unusable model")                               \
-	X(THAW_ERR_NOMEM, 3, "out of memory")                                \
-	X(THAW_ERR_NO_DEVICE, 3, "no usable device")                         \
-	X(THAW_ERR_DEVICE, 3, "device failure")                              \
-	X(THAW_ERR_BUILD, 3, "kernel or shader build failed")                \
+#define THAW_STATUS_LIST(X)                                                                        \
+	X(THAW_OK, 0, "ok")                                                                        \
+	X(THAW_ERR_SYNTAX, 2, "syntax error")                                                      \
+	X(THAW_ERR_KEY, 2, "unknown key")                                                          \
+	X(THAW_ERR_TYPE, 2, "wrong type")                                                          \
+	X(THAW_ERR_RANGE, 2, "value out of range")                                                 \
+	X(THAW_ERR_USAGE, 2, "bad command line")                                                   \
+	X(THAW_ERR_IO, 2, "cannot open or create file")                                            \
+	X(THAW_ERR_WRITE, 3, "cannot write output")                                                \
+	X(THAW_ERR_MODEL, 2, "unusable model")                                                     \
+	X(THAW_ERR_NOMEM, 3, "out of memory")                                                      \
+	X(THAW_ERR_NO_DEVICE, 3, "no usable device")                                               \
+	X(THAW_ERR_DEVICE, 3, "device failure")                                                    \
+	X(THAW_ERR_BUILD, 3, "kernel or shader build failed")                                      \
 	X(THAW_ERR_INTERNAL, 3, "internal error")
 
 enum thaw_status {
 #define THAW_X_ENUM(name, code, text) name,
 	THAW_STATUS_LIST(THAW_X_ENUM)
 #undef THAW_X_ENUM
-	THAW_STATUS_COUNT
+		THAW_STATUS_COUNT
 };
 
 /** Human-readable description of a status; never NULL. */
@@ -66,9 +66,8 @@ struct thaw_error {
  * Usage: return thaw_error_set(err, THAW_ERR_RANGE, path, 0, 0, "render.width",
  *                              "must be in [1, 16384], got %d", w);
  */
-enum thaw_status thaw_error_set(struct thaw_error *err, enum thaw_status code,
-                                const char *file, int line, int column,
-                                const char *key, const char *fmt, ...)
+enum thaw_status thaw_error_set(struct thaw_error *err, enum thaw_status code, const char *file,
+				int line, int column, const char *key, const char *fmt, ...)
 	__attribute__((format(printf, 7, 8)));
 
 /**
@@ -97,8 +96,8 @@ char *thaw_read_file(const char *path, size_t *len_out);
 
 /* Physical constants (SI). */
 #define THAW_STEFAN_BOLTZMANN 5.670374419e-8 /* W/(m^2 K^4), CODATA 2018 */
-#define THAW_KELVIN_0C 273.15                /* K at 0 °C */
-#define THAW_GRAVITY 9.81                    /* m/s^2 */
+#define THAW_KELVIN_0C	      273.15	     /* K at 0 °C */
+#define THAW_GRAVITY	      9.81	     /* m/s^2 */
 /* kg/m^3, liquid water at 0 °C.  V_d, the water-equivalent volume of an ice
  * particle, is its mass / THAW_WATER_DENSITY (docs/thermal.md says why). */
 #define THAW_WATER_DENSITY 999.84

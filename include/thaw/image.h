@@ -15,20 +15,20 @@
 
 /** Write an 8-bit RGB image (row 0 at the top, w*h*3 bytes). */
 enum thaw_status thaw_image_write_png(const char *path, int width, int height, const uint8_t *rgb,
-                                      struct thaw_error *err);
+				      struct thaw_error *err);
 
 /** Read a PNG as 8-bit RGB (alpha dropped, palette/grey expanded).  Caller
  *  frees *rgb. */
 enum thaw_status thaw_image_read_png(const char *path, int *width, int *height, uint8_t **rgb,
-                                     struct thaw_error *err);
+				     struct thaw_error *err);
 
 /** Per-channel comparison: largest absolute difference and mean absolute
  *  difference over all channels. */
 void thaw_image_diff(const uint8_t *a, const uint8_t *b, int width, int height, int *max_diff,
-                     double *mean_diff);
+		     double *mean_diff);
 
 /** Write a file atomically: data to "<path>.tmp", then rename. */
 enum thaw_status thaw_write_file_atomic(const char *path, const void *data, size_t size,
-                                        struct thaw_error *err);
+					struct thaw_error *err);
 
 #endif

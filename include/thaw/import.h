@@ -36,11 +36,11 @@ struct thaw_mesh_report {
 	uint32_t vertices, triangles; /* vertices: those used by a triangle */
 	uint32_t boundary_edges;      /* edges used by one triangle */
 	uint32_t nonmanifold_edges;   /* edges used by more than two */
-	uint32_t holes;               /* boundary loops (connected parts of the boundary) */
-	int closed;                   /* boundary_edges == 0 && nonmanifold_edges == 0 */
-	float bmin[3], bmax[3];       /* bounding box of the used vertices, m */
-	double volume;                /* signed, m^3, > 0 when triangles face out; each
-	                                 hole counted as capped by a fan from its centroid */
+	uint32_t holes;		      /* boundary loops (connected parts of the boundary) */
+	int closed;		      /* boundary_edges == 0 && nonmanifold_edges == 0 */
+	float bmin[3], bmax[3];	      /* bounding box of the used vertices, m */
+	double volume;		      /* signed, m^3, > 0 when triangles face out; each
+					 hole counted as capped by a fan from its centroid */
 };
 
 /**
@@ -68,17 +68,18 @@ void thaw_mesh_analyze(const struct thaw_mesh *m, struct thaw_mesh_report *r);
  * non-positive size or scale.
  */
 enum thaw_status thaw_import_scene_ice(const struct thaw_scene_ice *ice, const char *scene_path,
-                                       struct thaw_mesh **out, struct thaw_mesh_report *report,
-                                       struct thaw_error *err);
+				       struct thaw_mesh **out, struct thaw_mesh_report *report,
+				       struct thaw_error *err);
 
 /** A closed, outward axis-aligned box with full edge lengths size, centred
  *  on the origin (8 vertices, 12 triangles).  Caller owns *out. */
-enum thaw_status thaw_import_box(const float size[3], struct thaw_mesh **out, struct thaw_error *err);
+enum thaw_status thaw_import_box(const float size[3], struct thaw_mesh **out,
+				 struct thaw_error *err);
 
 /** A closed, outward UV sphere of the given radius centred on the origin,
  *  with `segments` around (>= 3) and `rings` from pole to pole (>= 2).
  *  Caller owns *out. */
 enum thaw_status thaw_import_sphere(float radius, int segments, int rings, struct thaw_mesh **out,
-                                    struct thaw_error *err);
+				    struct thaw_error *err);
 
 #endif

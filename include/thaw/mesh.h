@@ -13,9 +13,9 @@
 struct thaw_mesh {
 	uint32_t vertex_count;
 	uint32_t triangle_count;
-	float *positions;   /* 3 * vertex_count, m */
-	float *normals;     /* 3 * vertex_count, unit; may be NULL */
-	uint32_t *indices;  /* 3 * triangle_count */
+	float *positions;  /* 3 * vertex_count, m */
+	float *normals;	   /* 3 * vertex_count, unit; may be NULL */
+	uint32_t *indices; /* 3 * triangle_count */
 };
 
 /** Free the arrays and the struct; accepts NULL. */

@@ -28,29 +28,29 @@ enum thaw_device { THAW_DEVICE_AUTO = 0, THAW_DEVICE_CL, THAW_DEVICE_REF };
 enum thaw_tracer { THAW_TRACER_AUTO = 0, THAW_TRACER_GL, THAW_TRACER_REF };
 
 /* The stages timed per frame, in data-flow order. */
-#define THAW_STAGE_LIST(X)                                                   \
-	X(THERMAL, "thermal")                                                \
-	X(WATER, "water")                                                    \
-	X(SURFACE, "surface")                                                \
-	X(BVH, "bvh")                                                        \
-	X(SHARE, "share")                                                    \
-	X(TRACE, "trace")                                                    \
+#define THAW_STAGE_LIST(X)                                                                         \
+	X(THERMAL, "thermal")                                                                      \
+	X(WATER, "water")                                                                          \
+	X(SURFACE, "surface")                                                                      \
+	X(BVH, "bvh")                                                                              \
+	X(SHARE, "share")                                                                          \
+	X(TRACE, "trace")                                                                          \
 	X(OUTPUT, "output")
 
 enum thaw_stage {
 #define THAW_X_STAGE(name, text) THAW_STAGE_##name,
 	THAW_STAGE_LIST(THAW_X_STAGE)
 #undef THAW_X_STAGE
-	THAW_STAGE_COUNT
+		THAW_STAGE_COUNT
 };
 const char *thaw_stage_name(enum thaw_stage s);
 
 struct thaw_run_desc {
 	const struct thaw_scene *scene;
 	enum thaw_device device;
-	enum thaw_tracer tracer;  /* AUTO: GL, or the C twin if no EGL/GL 4.5 */
-	int frames;               /* 0 = scene.simulation.frames */
-	int progress;             /* 1 = progress line on stderr */
+	enum thaw_tracer tracer; /* AUTO: GL, or the C twin if no EGL/GL 4.5 */
+	int frames;		 /* 0 = scene.simulation.frames */
+	int progress;		 /* 1 = progress line on stderr */
 };
 
 struct thaw_run_report {
@@ -58,29 +58,29 @@ struct thaw_run_report {
 	uint32_t triangles_first, triangles_last;
 	uint32_t water_particles_last;
 	int frames;
-	double setup_ms;              /* import + voxelize + device set-up */
+	double setup_ms;		   /* import + voxelize + device set-up */
 	double stage_ms[THAW_STAGE_COUNT]; /* summed over frames */
 	double stage_median_ms[THAW_STAGE_COUNT];
-	char share_path[64];          /* CL -> GL: "khr_gl_sharing", "zero-copy", "copy";
-	                               * CL without GL: "read-back"; C path: "upload"
-	                               * (to GL) or "host" (C tracer) */
+	char share_path[64]; /* CL -> GL: "khr_gl_sharing", "zero-copy", "copy";
+			      * CL without GL: "read-back"; C path: "upload"
+			      * (to GL) or "host" (C tracer) */
 	char voxel_method[32];
-	char physics[16];             /* the backend that ran: "OpenCL" or "C" */
-	char tracer[16];              /* "GL" or "C" */
+	char physics[16]; /* the backend that ran: "OpenCL" or "C" */
+	char tracer[16];  /* "GL" or "C" */
 };
 
 /* What thaw_run_check finds a run of the scene would build and hold. */
 struct thaw_run_estimate {
 	int ice_count;
 	struct thaw_mesh_report meshes[THAW_SCENE_MAX_ICE]; /* each body as imported */
-	int32_t dims[3];          /* the lattice, cells (bodies merged) */
-	float h;                  /* voxel edge, m */
-	uint32_t particles;       /* ice particles */
+	int32_t dims[3];				    /* the lattice, cells (bodies merged) */
+	float h;					    /* voxel edge, m */
+	uint32_t particles;				    /* ice particles */
 	char voxel_method[32];
-	uint32_t water_capacity;  /* water particle slots; 0 with water off */
-	uint64_t lattice_bytes;   /* voxelizing and the ice arrays */
-	uint64_t image_bytes;     /* the frame and the tracer's copy of it */
-	uint64_t water_bytes;     /* the water stage's slots and grid, the spheres */
+	uint32_t water_capacity; /* water particle slots; 0 with water off */
+	uint64_t lattice_bytes;	 /* voxelizing and the ice arrays */
+	uint64_t image_bytes;	 /* the frame and the tracer's copy of it */
+	uint64_t water_bytes;	 /* the water stage's slots and grid, the spheres */
 	uint64_t total_bytes;
 	uint64_t available_bytes; /* the machine's free memory; 0 = unknown */
 };
@@ -98,7 +98,7 @@ struct thaw_run_estimate {
  * THAW_ERR_RANGE (a memory estimate above what is available too).
  */
 enum thaw_status thaw_run_check(const struct thaw_scene *scene, struct thaw_run_estimate *est,
-                                struct thaw_error *err);
+				struct thaw_error *err);
 
 /** Print the estimate: bodies, lattice, memory ("# " comment lines). */
 void thaw_run_estimate_print(const struct thaw_run_estimate *est, FILE *f);
@@ -111,7 +111,7 @@ struct thaw_thermal_params thaw_scene_thermal_params(const struct thaw_scene *s)
  *  stats.jsonl, and fills report (may be NULL) with the per-stage times;
  *  thaw_run_report_print prints them. */
 enum thaw_status thaw_run(const struct thaw_run_desc *desc, struct thaw_run_report *report,
-                          struct thaw_error *err);
+			  struct thaw_error *err);
 
 /** Print the per-stage timing table. */
 void thaw_run_report_print(const struct thaw_run_report *r, FILE *f);

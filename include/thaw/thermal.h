@@ -47,18 +47,18 @@
 #include "thaw/voxel.h"
 
 /* Material defaults (SI) for what struct thaw_ice does not carry. */
-#define THAW_ICE_CONDUCTIVITY 2.22f        /* W/(m K), ice near 0 °C */
-#define THAW_WATER_CONDUCTIVITY 0.56f      /* W/(m K), water at 0 °C */
-#define THAW_WATER_HEAT_CAPACITY 4186.0f   /* J/(kg K) */
-#define THAW_STABILITY_FRACTION 0.5f       /* default share of the limit */
+#define THAW_ICE_CONDUCTIVITY	 2.22f	 /* W/(m K), ice near 0 °C */
+#define THAW_WATER_CONDUCTIVITY	 0.56f	 /* W/(m K), water at 0 °C */
+#define THAW_WATER_HEAT_CAPACITY 4186.0f /* J/(kg K) */
+#define THAW_STABILITY_FRACTION	 0.5f	 /* default share of the limit */
 /* The largest material values the params take (thermal.scene keys too). */
-#define THAW_CONDUCTIVITY_MAX 1e4f         /* W/(m K), ice and water */
-#define THAW_WATER_HEAT_CAPACITY_MAX 1e6f  /* J/(kg K) */
+#define THAW_CONDUCTIVITY_MAX	     1e4f /* W/(m K), ice and water */
+#define THAW_WATER_HEAT_CAPACITY_MAX 1e6f /* J/(kg K) */
 
 enum thaw_conduction {
 	THAW_CONDUCTION_SPH = 0, /* consistent SPH (Cleary & Monaghan 1999), default */
-	THAW_CONDUCTION_THESIS,  /* Eq. 3.1 with Eq. 3.2 as printed */
-	THAW_CONDUCTION_NONE,    /* no heat between particles */
+	THAW_CONDUCTION_THESIS,	 /* Eq. 3.1 with Eq. 3.2 as printed */
+	THAW_CONDUCTION_NONE,	 /* no heat between particles */
 };
 
 enum thaw_substep {
@@ -72,35 +72,35 @@ enum thaw_substep {
  * and changes nothing.
  */
 struct thaw_thermal_params {
-	float dt;              /* s, > 0: one step (no default) */
-	float air_temperature; /* K, > 0 (no default) */
-	float air_h;           /* W/(m^2 K), >= 0: heat transfer coefficient of Eq.
-	                          3.3 (the thesis's "thermal conductivity" h);
-	                          0 = no convection */
+	float dt;			 /* s, > 0: one step (no default) */
+	float air_temperature;		 /* K, > 0 (no default) */
+	float air_h;			 /* W/(m^2 K), >= 0: heat transfer coefficient of Eq.
+					    3.3 (the thesis's "thermal conductivity" h);
+					    0 = no convection */
 	enum thaw_conduction conduction; /* default SPH */
-	float conduction_radius;   /* r_e of Eq. 3.1 in voxel edges, (1, 4]; 0 =
-	                              sqrt(2) for SPH (face neighbours only),
-	                              2 for THESIS (the 26 around) */
-	float ice_conductivity;    /* W/(m K), (0, 1e4]; 0 = 2.22 */
-	float water_conductivity;  /* W/(m K), (0, 1e4]; 0 = 0.56: a melting
-	                              particle's k is linear in E_ratio between */
-	float water_heat_capacity; /* J/(kg K), (0, 1e6]; 0 = 4186: C_d of water
-	                              in the THESIS model, k / (rho c) */
-	enum thaw_substep substep; /* default AUTO */
-	float stability_fraction;  /* (0, 1]; 0 = 0.5: substeps are at most this
-	                              share of the stability limit */
+	float conduction_radius;	 /* r_e of Eq. 3.1 in voxel edges, (1, 4]; 0 =
+					    sqrt(2) for SPH (face neighbours only),
+					    2 for THESIS (the 26 around) */
+	float ice_conductivity;		 /* W/(m K), (0, 1e4]; 0 = 2.22 */
+	float water_conductivity;	 /* W/(m K), (0, 1e4]; 0 = 0.56: a melting
+					    particle's k is linear in E_ratio between */
+	float water_heat_capacity;	 /* J/(kg K), (0, 1e6]; 0 = 4186: C_d of water
+					    in the THESIS model, k / (rho c) */
+	enum thaw_substep substep;	 /* default AUTO */
+	float stability_fraction;	 /* (0, 1]; 0 = 0.5: substeps are at most this
+					    share of the stability limit */
 	const struct thaw_scene_source *sources; /* borrowed for the call */
-	int source_count;          /* [0, THAW_SCENE_MAX_SOURCES] */
-	int photons;               /* photons per source per step, >= 0; 0 = each
-	                              source's own .photons */
-	unsigned seed;             /* photon jitter; any value */
-	unsigned first_step;       /* index of this call's first step, so that a
-	                              run split into calls jitters like one call */
+	int source_count;			 /* [0, THAW_SCENE_MAX_SOURCES] */
+	int photons;				 /* photons per source per step, >= 0; 0 = each
+						    source's own .photons */
+	unsigned seed;				 /* photon jitter; any value */
+	unsigned first_step;			 /* index of this call's first step, so that a
+						    run split into calls jitters like one call */
 };
 
 /* Which heat terms a call ran (struct thaw_thermal_totals.ran_mask). */
 enum thaw_thermal_ran {
-	THAW_THERMAL_RAN_AIR = 1u << 0,        /* air_h > 0 */
+	THAW_THERMAL_RAN_AIR = 1u << 0,	       /* air_h > 0 */
 	THAW_THERMAL_RAN_CONDUCTION = 1u << 1, /* conduction != NONE */
 	THAW_THERMAL_RAN_PHOTONS = 1u << 2,    /* a source with photons and power */
 	THAW_THERMAL_RAN_PHASE = 1u << 3,      /* any step at all */
@@ -113,19 +113,19 @@ enum thaw_thermal_ran {
  * (docs/thermal.md).
  */
 struct thaw_thermal_totals {
-	double heat_in_air;     /* J from the air by Eq. 3.3 (negative when it cools) */
-	uint32_t removed;       /* particles removed */
-	double water_released;  /* m^3 of virtual water held by removed particles */
+	double heat_in_air;	/* J from the air by Eq. 3.3 (negative when it cools) */
+	uint32_t removed;	/* particles removed */
+	double water_released;	/* m^3 of virtual water held by removed particles */
 	double heat_in_photons; /* J the photons brought to particles */
-	double photon_emitted;  /* J the sources emitted (Eq. 3.5) */
-	double heat_taken;      /* J: change of sum (C T + E) of the particles */
-	double heat_residual;   /* J computed but below the float state's
-	                           resolution when a call ended (dropped) */
+	double photon_emitted;	/* J the sources emitted (Eq. 3.5) */
+	double heat_taken;	/* J: change of sum (C T + E) of the particles */
+	double heat_residual;	/* J computed but below the float state's
+				   resolution when a call ended (dropped) */
 	uint64_t photons_emitted, photons_absorbed;
 	uint64_t steps, substeps;
-	uint32_t ran_mask;      /* enum thaw_thermal_ran */
-	double dt_limit;        /* s: the last call's explicit stability limit
-	                           (INFINITY when nothing limits it) */
+	uint32_t ran_mask; /* enum thaw_thermal_ran */
+	double dt_limit;   /* s: the last call's explicit stability limit
+			      (INFINITY when nothing limits it) */
 };
 
 /**
@@ -136,8 +136,8 @@ struct thaw_thermal_totals {
  * conduction runs.  THAW_ERR_RANGE for bad material or params.
  */
 enum thaw_status thaw_thermal_dt_limit(const struct thaw_ice *ice,
-                                       const struct thaw_thermal_params *p, double *limit,
-                                       struct thaw_error *err);
+				       const struct thaw_thermal_params *p, double *limit,
+				       struct thaw_error *err);
 
 /**
  * Everything a step call would refuse in p for this ice, without stepping:
@@ -146,8 +146,8 @@ enum thaw_status thaw_thermal_dt_limit(const struct thaw_ice *ice,
  * one that would need more substeps than a step takes.  THAW_ERR_NOMEM.
  */
 enum thaw_status thaw_thermal_params_check(const struct thaw_ice *ice,
-                                           const struct thaw_thermal_params *p,
-                                           struct thaw_error *err);
+					   const struct thaw_thermal_params *p,
+					   struct thaw_error *err);
 
 /**
  * C twin: advance `steps` (>= 0) steps in place on ice's arrays and update
@@ -156,8 +156,8 @@ enum thaw_status thaw_thermal_params_check(const struct thaw_ice *ice,
  * THAW_ERR_NOMEM, THAW_OK otherwise.
  */
 enum thaw_status thaw_thermal_step_ref(struct thaw_ice *ice, const struct thaw_thermal_params *p,
-                                       int steps, struct thaw_thermal_totals *totals,
-                                       struct thaw_error *err);
+				       int steps, struct thaw_thermal_totals *totals,
+				       struct thaw_error *err);
 
 /* CL path: the ice arrays live in CL buffers between calls. */
 struct thaw_thermal_cl;
@@ -175,7 +175,7 @@ struct thaw_ice_buffers {
  * OpenCL.
  */
 enum thaw_status thaw_thermal_cl_create(struct thaw_cl *cl, const struct thaw_ice *ice,
-                                        struct thaw_thermal_cl **out, struct thaw_error *err);
+					struct thaw_thermal_cl **out, struct thaw_error *err);
 
 /**
  * Enqueue `steps` (>= 0) steps with no finish between them.  With totals
@@ -183,9 +183,9 @@ enum thaw_status thaw_thermal_cl_create(struct thaw_cl *cl, const struct thaw_ic
  * totals NULL nothing blocks and the caller's next blocking read orders
  * the work.  Same errors as thaw_thermal_step_ref, plus THAW_ERR_DEVICE.
  */
-enum thaw_status thaw_thermal_cl_step(struct thaw_thermal_cl *tc, const struct thaw_thermal_params *p,
-                                      int steps, struct thaw_thermal_totals *totals,
-                                      struct thaw_error *err);
+enum thaw_status thaw_thermal_cl_step(struct thaw_thermal_cl *tc,
+				      const struct thaw_thermal_params *p, int steps,
+				      struct thaw_thermal_totals *totals, struct thaw_error *err);
 
 /** The device buffers (for the marching-cubes stage to read without a
  *  copy); valid until thaw_thermal_cl_destroy. */
@@ -197,7 +197,7 @@ const struct thaw_ice_buffers *thaw_thermal_cl_buffers(const struct thaw_thermal
  * from the uploaded one.  Blocks.
  */
 enum thaw_status thaw_thermal_cl_read(struct thaw_thermal_cl *tc, struct thaw_ice *ice,
-                                      struct thaw_error *err);
+				      struct thaw_error *err);
 
 /** Release everything tc owns; NULL is fine. */
 void thaw_thermal_cl_destroy(struct thaw_thermal_cl *tc);

@@ -48,10 +48,10 @@
  * camera.fov_deg keys take the same limits): image sides in pixels, the
  * refractive indices, the vertical field of view in degrees. */
 #define THAW_TRACE_MAX_SIDE 16384
-#define THAW_TRACE_IOR_MIN 1.0f
-#define THAW_TRACE_IOR_MAX 3.0f
-#define THAW_TRACE_FOV_MIN 1.0f
-#define THAW_TRACE_FOV_MAX 179.0f
+#define THAW_TRACE_IOR_MIN  1.0f
+#define THAW_TRACE_IOR_MAX  3.0f
+#define THAW_TRACE_FOV_MIN  1.0f
+#define THAW_TRACE_FOV_MAX  179.0f
 /* Node-index stack of the BVH walk: deeper trees lose their deepest nodes. */
 #define THAW_TRACE_BVH_STACK	     64
 #define THAW_TRACE_FLOATS_PER_TRI    18

@@ -25,43 +25,42 @@
 #define THAW_NBR_NONE (-1)
 
 enum thaw_voxel_method {
-	THAW_VOXEL_AUTO = 0,      /* parity for closed meshes, winding number otherwise */
-	THAW_VOXEL_PARITY,        /* scan conversion, even-odd along rows (thesis 3.1) */
-	THAW_VOXEL_WINDING,       /* generalized winding number (robust to holes) */
+	THAW_VOXEL_AUTO = 0, /* parity for closed meshes, winding number otherwise */
+	THAW_VOXEL_PARITY,   /* scan conversion, even-odd along rows (thesis 3.1) */
+	THAW_VOXEL_WINDING,  /* generalized winding number (robust to holes) */
 };
 
 struct thaw_ice {
-	int32_t dims[3];      /* lattice size nx, ny, nz (cells) */
-	float origin[3];      /* world position of the lattice's min corner, m */
-	float h;              /* voxel edge length, m */
-	uint32_t count;       /* particles (alive or not; indices never move) */
+	int32_t dims[3]; /* lattice size nx, ny, nz (cells) */
+	float origin[3]; /* world position of the lattice's min corner, m */
+	float h;	 /* voxel edge length, m */
+	uint32_t count;	 /* particles (alive or not; indices never move) */
 	uint32_t alive_count;
 	enum thaw_voxel_method method; /* the one that ran */
-	int32_t *ijk;         /* 3 * count */
-	int32_t *nbr;         /* 6 * count */
-	int32_t *cell;        /* dims[0]*dims[1]*dims[2]: particle index or -1, x fastest */
-	float *temperature;   /* K */
-	float *latent;        /* J: latent heat absorbed, E_i of Eq. 3.8 */
-	float *water;         /* m^3: virtual water volume V_i */
-	uint8_t *alive;       /* 1 = ice */
+	int32_t *ijk;		       /* 3 * count */
+	int32_t *nbr;		       /* 6 * count */
+	int32_t *cell;	    /* dims[0]*dims[1]*dims[2]: particle index or -1, x fastest */
+	float *temperature; /* K */
+	float *latent;	    /* J: latent heat absorbed, E_i of Eq. 3.8 */
+	float *water;	    /* m^3: virtual water volume V_i */
+	uint8_t *alive;	    /* 1 = ice */
 	/* Material (SI), set by the voxelizer from the desc. */
-	float density;        /* kg/m^3, 917 */
-	float heat_capacity;  /* J/(kg K), 2090 */
-	float latent_heat;    /* J/kg, 333550 */
+	float density;	     /* kg/m^3, 917 */
+	float heat_capacity; /* J/(kg K), 2090 */
+	float latent_heat;   /* J/kg, 333550 */
 };
 
-
 /* The desc's defaults (the scene's ice[].resolution and ice[].temperature). */
-#define THAW_VOXEL_RESOLUTION 32
+#define THAW_VOXEL_RESOLUTION  32
 #define THAW_VOXEL_TEMPERATURE 263.15f /* K: -10 °C */
 
 struct thaw_voxel_desc {
-	int resolution;           /* voxels along the longest side; 0 = THAW_VOXEL_RESOLUTION */
-	float temperature;        /* initial K; 0 = THAW_VOXEL_TEMPERATURE */
+	int resolution;	   /* voxels along the longest side; 0 = THAW_VOXEL_RESOLUTION */
+	float temperature; /* initial K; 0 = THAW_VOXEL_TEMPERATURE */
 	enum thaw_voxel_method method;
-	float h;                  /* voxel edge, m; 0 = longest side / resolution */
-	int snap;                 /* 1: origin on integer multiples of h (world), so
-	                             bodies voxelized apart can be merged */
+	float h;  /* voxel edge, m; 0 = longest side / resolution */
+	int snap; /* 1: origin on integer multiples of h (world), so
+		     bodies voxelized apart can be merged */
 };
 
 /* The lattice always keeps this many empty cells beyond the mesh's bounding
@@ -70,13 +69,13 @@ struct thaw_voxel_desc {
 
 /* The largest lattice thaw_voxelize and thaw_ice_merge build: cells a side,
  * cells in all. */
-#define THAW_VOXEL_MAX_DIM 4096
+#define THAW_VOXEL_MAX_DIM   4096
 #define THAW_VOXEL_MAX_CELLS (1u << 27)
 
 /* Material of ice (SI), as thaw_voxelize sets it. */
-#define THAW_ICE_DENSITY 917.0f          /* kg/m^3 */
-#define THAW_ICE_HEAT_CAPACITY 2090.0f   /* J/(kg K) */
-#define THAW_ICE_LATENT_HEAT 333550.0f   /* J/kg: the thesis's 79720 cal/kg x 4.184 J/cal */
+#define THAW_ICE_DENSITY       917.0f	 /* kg/m^3 */
+#define THAW_ICE_HEAT_CAPACITY 2090.0f	 /* J/(kg K) */
+#define THAW_ICE_LATENT_HEAT   333550.0f /* J/kg: the thesis's 79720 cal/kg x 4.184 J/cal */
 
 /**
  * Voxelize a closed or open mesh (world coordinates) into ice particles
@@ -94,7 +93,7 @@ struct thaw_voxel_desc {
  * a bad resolution/h or a lattice above 4096 cells a side or 2^27 cells.
  */
 enum thaw_status thaw_voxelize(const struct thaw_mesh *mesh, const struct thaw_voxel_desc *desc,
-                               struct thaw_ice **out, struct thaw_error *err);
+			       struct thaw_ice **out, struct thaw_error *err);
 
 struct thaw_mesh_report; /* thaw/import.h */
 
@@ -107,8 +106,8 @@ struct thaw_mesh_report; /* thaw/import.h */
  * THAW_ERR_MODEL for a mesh that is a single point, are the same too.
  */
 enum thaw_status thaw_voxel_lattice(const struct thaw_mesh_report *r,
-                                    const struct thaw_voxel_desc *desc, int32_t dims[3],
-                                    float origin[3], float *h, struct thaw_error *err);
+				    const struct thaw_voxel_desc *desc, int32_t dims[3],
+				    float origin[3], float *h, struct thaw_error *err);
 
 /**
  * Merge n bodies voxelized with the same h and desc.snap = 1 into one
@@ -118,7 +117,7 @@ enum thaw_status thaw_voxel_lattice(const struct thaw_mesh_report *r,
  * THAW_ERR_RANGE if h differs or an origin is not on the h grid.
  */
 enum thaw_status thaw_ice_merge(struct thaw_ice *const *parts, int n, struct thaw_ice **out,
-                                struct thaw_error *err);
+				struct thaw_error *err);
 
 /** "auto", "parity" or "winding" ("unknown" otherwise); never NULL. */
 const char *thaw_voxel_method_name(enum thaw_voxel_method m);
@@ -132,8 +131,8 @@ const char *thaw_voxel_method_name(enum thaw_voxel_method m);
  * Caller owns *out.  THAW_ERR_NOMEM.
  */
 enum thaw_status thaw_ice_from_cells(const int32_t dims[3], const float origin[3], float h,
-                                     const uint8_t *fill, float temperature, struct thaw_ice **out,
-                                     struct thaw_error *err);
+				     const uint8_t *fill, float temperature, struct thaw_ice **out,
+				     struct thaw_error *err);
 
 /** Rebuild nbr[] from cell[] and alive[] and recount alive_count: dead
  *  particles are nobody's neighbour, and have none themselves. */

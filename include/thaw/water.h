@@ -57,9 +57,9 @@
 #define THAW_WATER_NO_VISCOSITY 16
 
 /* Defaults of the params below (the scene's water keys take them too). */
-#define THAW_WATER_FLOW_SPEED 0.05f  /* m/s */
-#define THAW_WATER_LAUNCH_SPEED 0.1f /* m/s */
-#define THAW_WATER_MAX_SUBSTEPS 1000 /* per call */
+#define THAW_WATER_FLOW_SPEED	0.05f /* m/s */
+#define THAW_WATER_LAUNCH_SPEED 0.1f  /* m/s */
+#define THAW_WATER_MAX_SUBSTEPS 1000  /* per call */
 /* SPH substeps a frame of thaw_run shares among its calls by default (the
  * scene's water.max_substeps; thaw_water_substeps_per_call splits it). */
 #define THAW_WATER_FRAME_SUBSTEPS 1000

@@ -96,7 +96,7 @@ static double time_ref(const float *v, uint32_t n, int spheres, struct thaw_bvh_
 		double t0 = thaw_now_ms();
 		enum thaw_status st =
 			spheres ? thaw_bvh_build_spheres_ref(v, n, scene_lo, scene_hi, nodes, &err)
-			        : thaw_bvh_build_ref(v, n, scene_lo, scene_hi, nodes, &err);
+				: thaw_bvh_build_ref(v, n, scene_lo, scene_hi, nodes, &err);
 		if (st)
 			return thaw_error_print(&err, stderr), -1;
 		t[f] = thaw_now_ms() - t0;
@@ -106,16 +106,16 @@ static double time_ref(const float *v, uint32_t n, int spheres, struct thaw_bvh_
 
 /* Median CL build time in ms (primitives uploaded beforehand), -1 on failure. */
 static double time_cl(struct thaw_cl *cl, struct thaw_bvh_cl *bc, const float *v, uint32_t n,
-                      int spheres)
+		      int spheres)
 {
 	struct thaw_error err = {0};
 	cl_int rc_v, rc_n;
 	size_t vbytes = (size_t)n * (spheres ? THAW_BVH_SPHERE_FLOATS : THAW_BVH_TRI_FLOATS) *
-	                sizeof(float);
+			sizeof(float);
 	size_t nbytes = thaw_bvh_node_count(n) * sizeof(struct thaw_bvh_node);
 	cl_context ctx = thaw_cl_context(cl);
 	cl_mem vm = clCreateBuffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, vbytes, (void *)v,
-	                           &rc_v);
+				   &rc_v);
 	cl_mem nm = clCreateBuffer(ctx, CL_MEM_READ_WRITE, nbytes, NULL, &rc_n);
 	double t[FRAMES], result = -1;
 	if (rc_v != CL_SUCCESS || rc_n != CL_SUCCESS)
@@ -124,7 +124,7 @@ static double time_cl(struct thaw_cl *cl, struct thaw_bvh_cl *bc, const float *v
 		double t0 = thaw_now_ms();
 		enum thaw_status st =
 			spheres ? thaw_bvh_cl_build_spheres(bc, vm, n, scene_lo, scene_hi, nm, &err)
-			        : thaw_bvh_cl_build(bc, vm, n, scene_lo, scene_hi, nm, &err);
+				: thaw_bvh_cl_build(bc, vm, n, scene_lo, scene_hi, nm, &err);
 		if (st) {
 			thaw_error_print(&err, stderr);
 			goto out;

@@ -21,21 +21,19 @@ _Static_assert(THAW_BVH_SORT_WG == THAW_CL_LOCAL_SIZE, "the sort's work-groups a
 enum bvh_kernel { K_MORTON, K_COUNT, K_SCATTER, K_HIERARCHY, K_BOUNDS, K_KERNELS };
 
 static const char *const kernel_names[K_KERNELS] = {
-	[K_MORTON] = "bvh_morton",
-	[K_COUNT] = "bvh_radix_count",
-	[K_SCATTER] = "bvh_radix_scatter",
-	[K_HIERARCHY] = "bvh_hierarchy",
+	[K_MORTON] = "bvh_morton",	   [K_COUNT] = "bvh_radix_count",
+	[K_SCATTER] = "bvh_radix_scatter", [K_HIERARCHY] = "bvh_hierarchy",
 	[K_BOUNDS] = "bvh_bounds",
 };
 
 /* One build's buffers, kept between frames. */
 struct scratch {
-	uint32_t cap;        /* pairs the buffers below hold */
+	uint32_t cap;	     /* pairs the buffers below hold */
 	cl_mem keys, vals;   /* Morton pairs, sorted in place */
 	cl_mem tkeys, tvals; /* the sort's other half */
-	cl_mem hist;         /* THAW_BVH_RADIX * blocks */
-	cl_mem parent;       /* 2 cap - 1 */
-	cl_mem visits;       /* cap - 1 */
+	cl_mem hist;	     /* THAW_BVH_RADIX * blocks */
+	cl_mem parent;	     /* 2 cap - 1 */
+	cl_mem visits;	     /* cap - 1 */
 };
 
 struct thaw_bvh_cl {
@@ -43,7 +41,7 @@ struct thaw_bvh_cl {
 	cl_program prog;
 	cl_kernel k[K_KERNELS];
 	struct thaw_cl_scan *scan; /* of a sort pass's digit histogram */
-	struct scratch s[2]; /* indexed by THAW_BVH_PRIM_*; thaw_bvh_cl_sort uses [TRI] */
+	struct scratch s[2];	   /* indexed by THAW_BVH_PRIM_*; thaw_bvh_cl_sort uses [TRI] */
 };
 
 static uint32_t sort_blocks(uint32_t n)
@@ -54,7 +52,7 @@ static uint32_t sort_blocks(uint32_t n)
 static void release_scratch(struct scratch *sc)
 {
 	cl_mem *m[] = {&sc->keys, &sc->vals,   &sc->tkeys, &sc->tvals,
-	               &sc->hist, &sc->parent, &sc->visits};
+		       &sc->hist, &sc->parent, &sc->visits};
 	for (size_t i = 0; i < sizeof(m) / sizeof(m[0]); i++) {
 		if (*m[i])
 			clReleaseMemObject(*m[i]);
@@ -67,7 +65,7 @@ static void release_scratch(struct scratch *sc)
  * drift from frame to frame and each regrowth reallocates everything.
  * Buffers still used by enqueued work are freed by CL once it completes. */
 static enum thaw_status reserve(struct thaw_bvh_cl *bc, struct scratch *sc, uint32_t n,
-                                struct thaw_error *err)
+				struct thaw_error *err)
 {
 	if (n <= sc->cap)
 		return THAW_OK;
@@ -80,10 +78,13 @@ static enum thaw_status reserve(struct thaw_bvh_cl *bc, struct scratch *sc, uint
 		cl_mem *m;
 		size_t bytes;
 	} want_bufs[] = {
-		{&sc->keys, u * cap},         {&sc->vals, u * cap},
-		{&sc->tkeys, u * cap},        {&sc->tvals, u * cap},
+		{&sc->keys, u * cap},
+		{&sc->vals, u * cap},
+		{&sc->tkeys, u * cap},
+		{&sc->tvals, u * cap},
 		{&sc->hist, u * THAW_BVH_RADIX * sort_blocks(cap)},
-		{&sc->parent, u * (2 * (size_t)cap - 1)}, {&sc->visits, u * cap},
+		{&sc->parent, u * (2 * (size_t)cap - 1)},
+		{&sc->visits, u * cap},
 	};
 	for (size_t i = 0; i < sizeof(want_bufs) / sizeof(want_bufs[0]); i++) {
 		cl_int rc;
@@ -99,7 +100,7 @@ static enum thaw_status reserve(struct thaw_bvh_cl *bc, struct scratch *sc, uint
 }
 
 enum thaw_status thaw_bvh_cl_create(struct thaw_cl *cl, struct thaw_bvh_cl **out,
-                                    struct thaw_error *err)
+				    struct thaw_error *err)
 {
 	*out = NULL;
 	struct thaw_bvh_cl *bc = calloc(1, sizeof(*bc));
@@ -145,7 +146,7 @@ void thaw_bvh_cl_destroy(struct thaw_bvh_cl *bc)
 /* Sort (keys, vals) with (tkeys, tvals) as the other half; an even number
  * of passes leaves the result where it started. */
 static enum thaw_status sort_pairs(struct thaw_bvh_cl *bc, struct scratch *sc, cl_mem keys,
-                                   cl_mem vals, uint32_t n, struct thaw_error *err)
+				   cl_mem vals, uint32_t n, struct thaw_error *err)
 {
 	cl_uint nn = n, blocks = sort_blocks(n);
 	size_t items = (size_t)blocks * THAW_BVH_SORT_WG;
@@ -168,11 +169,11 @@ static enum thaw_status sort_pairs(struct thaw_bvh_cl *bc, struct scratch *sc, c
 }
 
 enum thaw_status thaw_bvh_cl_sort(struct thaw_bvh_cl *bc, cl_mem keys, cl_mem vals, uint32_t n,
-                                  struct thaw_error *err)
+				  struct thaw_error *err)
 {
 	if (n > THAW_BVH_MAX_PRIMS)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "bvh: %u pairs, at most %u", n, THAW_BVH_MAX_PRIMS);
+				      "bvh: %u pairs, at most %u", n, THAW_BVH_MAX_PRIMS);
 	if (n < 2)
 		return THAW_OK;
 	struct scratch *sc = &bc->s[THAW_BVH_PRIM_TRI];
@@ -182,8 +183,8 @@ enum thaw_status thaw_bvh_cl_sort(struct thaw_bvh_cl *bc, cl_mem keys, cl_mem va
 
 /* Both public builds: kind says what prims holds and picks the scratch. */
 static enum thaw_status build(struct thaw_bvh_cl *bc, cl_mem prims, cl_uint kind, uint32_t count,
-                              const float bmin[3], const float bmax[3], cl_mem nodes,
-                              struct thaw_error *err)
+			      const float bmin[3], const float bmax[3], cl_mem nodes,
+			      struct thaw_error *err)
 {
 	struct thaw_bvh_quant q;
 	enum thaw_status st = thaw_bvh_setup(kind, count, bmin, bmax, &q, err);
@@ -214,15 +215,15 @@ static enum thaw_status build(struct thaw_bvh_cl *bc, cl_mem prims, cl_uint kind
 }
 
 enum thaw_status thaw_bvh_cl_build(struct thaw_bvh_cl *bc, cl_mem verts, uint32_t tri_count,
-                                   const float bmin[3], const float bmax[3], cl_mem nodes,
-                                   struct thaw_error *err)
+				   const float bmin[3], const float bmax[3], cl_mem nodes,
+				   struct thaw_error *err)
 {
 	return build(bc, verts, THAW_BVH_PRIM_TRI, tri_count, bmin, bmax, nodes, err);
 }
 
 enum thaw_status thaw_bvh_cl_build_spheres(struct thaw_bvh_cl *bc, cl_mem spheres, uint32_t n,
-                                           const float bmin[3], const float bmax[3], cl_mem nodes,
-                                           struct thaw_error *err)
+					   const float bmin[3], const float bmax[3], cl_mem nodes,
+					   struct thaw_error *err)
 {
 	return build(bc, spheres, THAW_BVH_PRIM_SPHERE, n, bmin, bmax, nodes, err);
 }

@@ -15,7 +15,7 @@ const char *thaw_bvh_prim_name(uint32_t kind);
  *  finite bmin <= bmax; on success fills *q.  kind names the primitives in
  *  the message. */
 enum thaw_status thaw_bvh_setup(uint32_t kind, uint32_t count, const float bmin[3],
-                                const float bmax[3], struct thaw_bvh_quant *q,
-                                struct thaw_error *err);
+				const float bmax[3], struct thaw_bvh_quant *q,
+				struct thaw_error *err);
 
 #endif

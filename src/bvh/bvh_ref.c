@@ -25,18 +25,18 @@ const char *thaw_bvh_prim_name(uint32_t kind)
 }
 
 enum thaw_status thaw_bvh_setup(uint32_t kind, uint32_t count, const float bmin[3],
-                                const float bmax[3], struct thaw_bvh_quant *q,
-                                struct thaw_error *err)
+				const float bmax[3], struct thaw_bvh_quant *q,
+				struct thaw_error *err)
 {
 	if (count > THAW_BVH_MAX_PRIMS)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "bvh: %u %s, at most %u", count, thaw_bvh_prim_name(kind),
-		                      THAW_BVH_MAX_PRIMS);
+				      "bvh: %u %s, at most %u", count, thaw_bvh_prim_name(kind),
+				      THAW_BVH_MAX_PRIMS);
 	for (int a = 0; a < 3; a++)
 		if (!isfinite(bmin[a]) || !isfinite(bmax[a]) || !(bmin[a] <= bmax[a]))
 			return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-			                      "bvh: bounds axis %d is [%g, %g]", a, bmin[a],
-			                      bmax[a]);
+					      "bvh: bounds axis %d is [%g, %g]", a, bmin[a],
+					      bmax[a]);
 	*q = thaw_bvh_quant_setup(bmin, bmax);
 	return THAW_OK;
 }
@@ -68,7 +68,7 @@ static void radix_sort(uint32_t *keys, uint32_t *vals, uint32_t *tk, uint32_t *t
 }
 
 enum thaw_status thaw_bvh_sort_ref(uint32_t *keys, uint32_t *vals, uint32_t n,
-                                   struct thaw_error *err)
+				   struct thaw_error *err)
 {
 	if (n < 2)
 		return THAW_OK;
@@ -82,8 +82,8 @@ enum thaw_status thaw_bvh_sort_ref(uint32_t *keys, uint32_t *vals, uint32_t n,
 
 /* Both public builds: kind says what prims holds. */
 static enum thaw_status build(const float *prims, uint32_t kind, uint32_t count,
-                              const float bmin[3], const float bmax[3],
-                              struct thaw_bvh_node *nodes, struct thaw_error *err)
+			      const float bmin[3], const float bmax[3], struct thaw_bvh_node *nodes,
+			      struct thaw_error *err)
 {
 	struct thaw_bvh_quant q;
 	enum thaw_status st = thaw_bvh_setup(kind, count, bmin, bmax, &q, err);
@@ -100,7 +100,7 @@ static enum thaw_status build(const float *prims, uint32_t kind, uint32_t count,
 	uint32_t *mem = malloc((size_t)(7 * n - 2) * sizeof(*mem));
 	if (!mem)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
-		                      "bvh: scratch for %d %s", n, thaw_bvh_prim_name(kind));
+				      "bvh: scratch for %d %s", n, thaw_bvh_prim_name(kind));
 	uint32_t *keys = mem, *vals = keys + n, *tk = vals + n, *tv = tk + n;
 	uint32_t *visits = tv + n;
 	int32_t *parent = (int32_t *)(visits + n - 1);
@@ -110,7 +110,7 @@ static enum thaw_status build(const float *prims, uint32_t kind, uint32_t count,
 		vals[i] = (uint32_t)i;
 	}
 	radix_sort(keys, vals, tk, tv, (uint32_t)n); /* 4.1.2 */
-	for (int i = 0; i < n - 1; i++)              /* 4.1.3-4.1.5, Karras */
+	for (int i = 0; i < n - 1; i++)		     /* 4.1.3-4.1.5, Karras */
 		thaw_bvh_emit_node(keys, vals, n, i, nodes, parent, visits);
 	for (int pos = 0; pos < n; pos++)
 		thaw_bvh_climb(nodes, prims, kind, parent, visits, n, pos);
@@ -119,15 +119,15 @@ static enum thaw_status build(const float *prims, uint32_t kind, uint32_t count,
 }
 
 enum thaw_status thaw_bvh_build_ref(const float *verts, uint32_t tri_count, const float bmin[3],
-                                    const float bmax[3], struct thaw_bvh_node *nodes,
-                                    struct thaw_error *err)
+				    const float bmax[3], struct thaw_bvh_node *nodes,
+				    struct thaw_error *err)
 {
 	return build(verts, THAW_BVH_PRIM_TRI, tri_count, bmin, bmax, nodes, err);
 }
 
 enum thaw_status thaw_bvh_build_spheres_ref(const float *spheres, uint32_t n, const float bmin[3],
-                                            const float bmax[3], struct thaw_bvh_node *nodes,
-                                            struct thaw_error *err)
+					    const float bmax[3], struct thaw_bvh_node *nodes,
+					    struct thaw_error *err)
 {
 	return build(spheres, THAW_BVH_PRIM_SPHERE, n, bmin, bmax, nodes, err);
 }

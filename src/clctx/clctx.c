@@ -5,8 +5,8 @@
 const char *thaw_cl_strerror(cl_int rc)
 {
 	switch (rc) {
-#define E(x)                                                                 \
-	case x:                                                              \
+#define E(x)                                                                                       \
+	case x:                                                                                    \
 		return #x;
 		E(CL_SUCCESS)
 		E(CL_DEVICE_NOT_FOUND)
@@ -53,7 +53,7 @@ enum thaw_status thaw_cl_check(cl_int rc, const char *what, struct thaw_error *e
 	if (rc == CL_SUCCESS)
 		return THAW_OK;
 	return thaw_error_set(err, THAW_ERR_DEVICE, NULL, 0, 0, NULL, "OpenCL: %s: %s (%d)", what,
-	                      thaw_cl_strerror(rc), (int)rc);
+			      thaw_cl_strerror(rc), (int)rc);
 }
 
 size_t thaw_cl_global_size(size_t n)
@@ -71,7 +71,7 @@ static int env_int(const char *name, int fallback)
 }
 
 enum thaw_status thaw_cl_create(const struct thaw_cl_desc *desc, struct thaw_cl **out,
-                                struct thaw_error *err)
+				struct thaw_error *err)
 {
 	struct thaw_cl_desc d = desc ? *desc : (struct thaw_cl_desc){0};
 	int want_p = env_int("THAW_CL_PLATFORM", d.platform_index);
@@ -85,17 +85,19 @@ enum thaw_status thaw_cl_create(const struct thaw_cl_desc *desc, struct thaw_cl 
 	cl_int rc = clGetPlatformIDs(0, NULL, &np);
 	if (rc != CL_SUCCESS || np == 0)
 		return thaw_error_set(err, THAW_ERR_NO_DEVICE, NULL, 0, 0, NULL,
-		                      "no OpenCL platform found (install pocl-opencl-icd, or run with --device ref)");
+				      "no OpenCL platform found (install pocl-opencl-icd, or run "
+				      "with --device ref)");
 	cl_platform_id plats[16];
 	if (np > 16)
 		np = 16;
 	clGetPlatformIDs(np, plats, NULL);
 	if (want_p < 0 || (cl_uint)want_p >= np)
 		return thaw_error_set(err, THAW_ERR_NO_DEVICE, NULL, 0, 0, NULL,
-		                      "OpenCL platform %d requested, %u present", want_p, np);
+				      "OpenCL platform %d requested, %u present", want_p, np);
 	for (cl_uint i = 0; scan && i < np; i++) {
 		cl_uint n = 0;
-		if (clGetDeviceIDs(plats[i], CL_DEVICE_TYPE_ALL, 0, NULL, &n) == CL_SUCCESS && n > 0) {
+		if (clGetDeviceIDs(plats[i], CL_DEVICE_TYPE_ALL, 0, NULL, &n) == CL_SUCCESS &&
+		    n > 0) {
 			want_p = (int)i;
 			break;
 		}
@@ -113,13 +115,14 @@ enum thaw_status thaw_cl_create(const struct thaw_cl_desc *desc, struct thaw_cl 
 	if (rc != CL_SUCCESS || nd == 0 || want_d < 0 || (cl_uint)want_d >= nd) {
 		free(cl);
 		return thaw_error_set(err, THAW_ERR_NO_DEVICE, NULL, 0, 0, NULL,
-		                      "OpenCL device %d not found on platform %d", want_d, want_p);
+				      "OpenCL device %d not found on platform %d", want_d, want_p);
 	}
 	cl->device = devs[want_d];
 
-	cl_context_properties plain[] = {CL_CONTEXT_PLATFORM, (cl_context_properties)cl->platform, 0};
+	cl_context_properties plain[] = {CL_CONTEXT_PLATFORM, (cl_context_properties)cl->platform,
+					 0};
 	cl->context = clCreateContext(d.properties ? d.properties : plain, 1, &cl->device, NULL,
-	                              NULL, &rc);
+				      NULL, &rc);
 	if (rc != CL_SUCCESS)
 		goto err_context;
 	cl->queue = clCreateCommandQueue(cl->context, cl->device, 0, &rc);
@@ -137,11 +140,11 @@ err_queue:
 	clReleaseContext(cl->context);
 	free(cl);
 	return thaw_error_set(err, THAW_ERR_DEVICE, NULL, 0, 0, NULL,
-	                      "OpenCL: cannot create a command queue: %s", thaw_cl_strerror(rc));
+			      "OpenCL: cannot create a command queue: %s", thaw_cl_strerror(rc));
 err_context:
 	free(cl);
 	return thaw_error_set(err, THAW_ERR_DEVICE, NULL, 0, 0, NULL,
-	                      "OpenCL: cannot create a context: %s", thaw_cl_strerror(rc));
+			      "OpenCL: cannot create a context: %s", thaw_cl_strerror(rc));
 }
 
 void thaw_cl_destroy(struct thaw_cl *cl)
@@ -155,14 +158,29 @@ void thaw_cl_destroy(struct thaw_cl *cl)
 	free(cl);
 }
 
-cl_context thaw_cl_context(const struct thaw_cl *cl) { return cl->context; }
-cl_command_queue thaw_cl_queue(const struct thaw_cl *cl) { return cl->queue; }
-cl_device_id thaw_cl_device(const struct thaw_cl *cl) { return cl->device; }
-cl_platform_id thaw_cl_platform(const struct thaw_cl *cl) { return cl->platform; }
-const char *thaw_cl_describe(const struct thaw_cl *cl) { return cl->describe; }
+cl_context thaw_cl_context(const struct thaw_cl *cl)
+{
+	return cl->context;
+}
+cl_command_queue thaw_cl_queue(const struct thaw_cl *cl)
+{
+	return cl->queue;
+}
+cl_device_id thaw_cl_device(const struct thaw_cl *cl)
+{
+	return cl->device;
+}
+cl_platform_id thaw_cl_platform(const struct thaw_cl *cl)
+{
+	return cl->platform;
+}
+const char *thaw_cl_describe(const struct thaw_cl *cl)
+{
+	return cl->describe;
+}
 
 enum thaw_status thaw_cl_build(struct thaw_cl *cl, const char *source, const char *filename,
-                               const char *options, cl_program *out, struct thaw_error *err)
+			       const char *options, cl_program *out, struct thaw_error *err)
 {
 	const char *dir = getenv("THAW_KERNEL_DIR");
 	char *disk = NULL;
@@ -174,7 +192,7 @@ enum thaw_status thaw_cl_build(struct thaw_cl *cl, const char *source, const cha
 		disk = thaw_read_file(path, NULL);
 		if (!disk)
 			return thaw_error_set(err, THAW_ERR_IO, path, 0, 0, NULL,
-			                      "cannot read kernel source (THAW_KERNEL_DIR is set)");
+					      "cannot read kernel source (THAW_KERNEL_DIR is set)");
 		snprintf(opts, sizeof(opts), "-cl-std=CL1.2 -I%s %s", dir, options ? options : "");
 		source = disk;
 	}
@@ -189,10 +207,11 @@ enum thaw_status thaw_cl_build(struct thaw_cl *cl, const char *source, const cha
 		clGetProgramBuildInfo(prog, cl->device, CL_PROGRAM_BUILD_LOG, 0, NULL, &loglen);
 		char *log = calloc(loglen + 1, 1);
 		if (log)
-			clGetProgramBuildInfo(prog, cl->device, CL_PROGRAM_BUILD_LOG, loglen, log, NULL);
+			clGetProgramBuildInfo(prog, cl->device, CL_PROGRAM_BUILD_LOG, loglen, log,
+					      NULL);
 		fprintf(stderr, "thaw: OpenCL build log for %s:\n%s\n", filename, log ? log : "");
-		thaw_error_set(err, THAW_ERR_BUILD, filename, 0, 0, NULL, "OpenCL build failed: %.600s",
-		               log ? log : thaw_cl_strerror(rc));
+		thaw_error_set(err, THAW_ERR_BUILD, filename, 0, 0, NULL,
+			       "OpenCL build failed: %.600s", log ? log : thaw_cl_strerror(rc));
 		free(log);
 		clReleaseProgram(prog);
 		return THAW_ERR_BUILD;
@@ -202,7 +221,7 @@ enum thaw_status thaw_cl_build(struct thaw_cl *cl, const char *source, const cha
 }
 
 enum thaw_status thaw_cl_kernels(cl_program prog, const char *const *names, int count,
-                                 cl_kernel *out, struct thaw_error *err)
+				 cl_kernel *out, struct thaw_error *err)
 {
 	for (int i = 0; i < count; i++) {
 		cl_int rc;
@@ -211,7 +230,8 @@ enum thaw_status thaw_cl_kernels(cl_program prog, const char *const *names, int 
 			for (int j = 0; j < i; j++)
 				clReleaseKernel(out[j]);
 			return thaw_error_set(err, THAW_ERR_BUILD, NULL, 0, 0, NULL,
-			                      "OpenCL: kernel %s: %s", names[i], thaw_cl_strerror(rc));
+					      "OpenCL: kernel %s: %s", names[i],
+					      thaw_cl_strerror(rc));
 		}
 	}
 	return THAW_OK;
@@ -248,6 +268,6 @@ enum thaw_status thaw_cl_launch(struct thaw_cl *cl, cl_kernel kernel, size_t n,
 	 * machine, hidden by PoCL's disk cache on a warm one). */
 	size_t global = thaw_cl_global_size(n), local = THAW_CL_LOCAL_SIZE;
 	cl_int rc =
-	    clEnqueueNDRangeKernel(cl->queue, kernel, 1, NULL, &global, &local, 0, NULL, NULL);
+		clEnqueueNDRangeKernel(cl->queue, kernel, 1, NULL, &global, &local, 0, NULL, NULL);
 	return rc == CL_SUCCESS ? THAW_OK : launch_error(kernel, rc, -1, err);
 }

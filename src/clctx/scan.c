@@ -19,8 +19,8 @@ _Static_assert(THAW_SCAN_WG == THAW_CL_LOCAL_SIZE, "scan.cl's work-groups are th
 enum scan_kernel { K_BLOCK, K_ADD, K_COUNT };
 
 static const char *const kernel_names[K_COUNT] = {
-    [K_BLOCK] = "scan_block",
-    [K_ADD] = "scan_add",
+	[K_BLOCK] = "scan_block",
+	[K_ADD] = "scan_add",
 };
 
 struct thaw_cl_scan {

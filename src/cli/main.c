@@ -21,14 +21,18 @@
 #include "thaw/water.h"
 
 static const char usage[] =
-	"usage: thaw run [SCENE] [options]     simulate and render a scene (default: built-in cube)\n"
-	"       thaw check SCENE [--set k=v]   validate a scene as run would (models, lattice, memory)\n"
+	"usage: thaw run [SCENE] [options]     simulate and render a scene (default: built-in "
+	"cube)\n"
+	"       thaw check SCENE [--set k=v]   validate a scene as run would (models, lattice, "
+	"memory)\n"
 	"                                      and print every resolved parameter\n"
 	"       thaw bench thermal [--quick] [--max N] [--no-cl] [--cube]\n"
-	"                                      thermal step time vs particle count, error vs resolution\n"
+	"                                      thermal step time vs particle count, error vs "
+	"resolution\n"
 	"                                      and time step, C and OpenCL paths\n"
 	"       thaw bench water [N...] [--no-cl] [--no-ref] [--steps N]\n"
-	"                                      SPH step and neighbour-search time vs water particles\n"
+	"                                      SPH step and neighbour-search time vs water "
+	"particles\n"
 	"       thaw --help | --version\n"
 	"\n"
 	"options for run:\n"
@@ -89,10 +93,14 @@ int main(int argc, char **argv)
 		return fail_usage("unknown command '%s'", cmd);
 
 	static const struct option longopts[] = {
-		{"output", required_argument, NULL, 'o'}, {"frames", required_argument, NULL, 'n'},
-		{"set", required_argument, NULL, 's'},    {"device", required_argument, NULL, 'd'},
-		{"tracer", required_argument, NULL, 't'}, {"quiet", no_argument, NULL, 'q'},
-		{"verbose", no_argument, NULL, 'v'},      {"help", no_argument, NULL, 'h'},
+		{"output", required_argument, NULL, 'o'},
+		{"frames", required_argument, NULL, 'n'},
+		{"set", required_argument, NULL, 's'},
+		{"device", required_argument, NULL, 'd'},
+		{"tracer", required_argument, NULL, 't'},
+		{"quiet", no_argument, NULL, 'q'},
+		{"verbose", no_argument, NULL, 'v'},
+		{"help", no_argument, NULL, 'h'},
 		{NULL, 0, NULL, 0},
 	};
 	const char *sets[256];
@@ -124,7 +132,8 @@ int main(int argc, char **argv)
 			else if (!strcmp(optarg, "ref"))
 				desc.device = THAW_DEVICE_REF;
 			else
-				return fail_usage("--device must be auto, cl or ref, not '%s'", optarg);
+				return fail_usage("--device must be auto, cl or ref, not '%s'",
+						  optarg);
 			break;
 		case 't':
 			if (!strcmp(optarg, "auto"))
@@ -134,7 +143,8 @@ int main(int argc, char **argv)
 			else if (!strcmp(optarg, "ref"))
 				desc.tracer = THAW_TRACER_REF;
 			else
-				return fail_usage("--tracer must be auto, gl or ref, not '%s'", optarg);
+				return fail_usage("--tracer must be auto, gl or ref, not '%s'",
+						  optarg);
 			break;
 		case 'q':
 			level = THAW_LOG_QUIET;
@@ -163,7 +173,7 @@ int main(int argc, char **argv)
 	struct thaw_error err = {0};
 	struct thaw_scene *scene = NULL;
 	enum thaw_status st = scene_path ? thaw_scene_load(scene_path, &scene, &err)
-	                                 : thaw_scene_default(&scene, &err);
+					 : thaw_scene_default(&scene, &err);
 	if (st)
 		return report(st, &err);
 	char buf[1200];

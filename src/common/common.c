@@ -27,9 +27,8 @@ int thaw_status_exit_code(enum thaw_status s)
 	return status_table[s].exit_code;
 }
 
-enum thaw_status thaw_error_set(struct thaw_error *err, enum thaw_status code,
-                                const char *file, int line, int column,
-                                const char *key, const char *fmt, ...)
+enum thaw_status thaw_error_set(struct thaw_error *err, enum thaw_status code, const char *file,
+				int line, int column, const char *key, const char *fmt, ...)
 {
 	if (!err)
 		return code;
@@ -59,7 +58,7 @@ void thaw_error_format(const struct thaw_error *err, char *buf, size_t size)
 	const char *msg = err->message[0] ? err->message : thaw_status_str(err->code);
 	if (err->file[0] && err->line > 0)
 		snprintf(buf, size, "%s:%d:%d: %s", err->file, err->line,
-		         err->column > 0 ? err->column : 1, msg);
+			 err->column > 0 ? err->column : 1, msg);
 	else if (err->file[0] && err->key[0])
 		snprintf(buf, size, "%s: %s: %s", err->file, err->key, msg);
 	else if (err->file[0])
@@ -79,7 +78,10 @@ void thaw_error_print(const struct thaw_error *err, FILE *f)
 
 static enum thaw_log_level log_level = THAW_LOG_NORMAL;
 
-void thaw_log_set_level(enum thaw_log_level level) { log_level = level; }
+void thaw_log_set_level(enum thaw_log_level level)
+{
+	log_level = level;
+}
 
 static void vlog(const char *prefix, const char *fmt, va_list ap)
 {

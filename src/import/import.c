@@ -25,7 +25,7 @@
 struct weld {
 	uint32_t *slot; /* new index + 1; 0 = empty */
 	uint32_t mask;
-	float *pos;     /* 3 * count, the welded positions */
+	float *pos; /* 3 * count, the welded positions */
 	uint32_t count;
 };
 
@@ -59,7 +59,7 @@ static uint32_t weld_add(struct weld *w, const float *p_in)
 }
 
 static enum thaw_status merge_scene(const struct aiScene *sc, const char *path,
-                                    struct thaw_mesh **out, struct thaw_error *err)
+				    struct thaw_mesh **out, struct thaw_error *err)
 {
 	size_t tris = 0;
 	for (unsigned mi = 0; mi < sc->mNumMeshes; mi++) {
@@ -69,11 +69,11 @@ static enum thaw_status merge_scene(const struct aiScene *sc, const char *path,
 	}
 	if (!tris)
 		return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
-		                      "'%s' holds no triangles", path);
+				      "'%s' holds no triangles", path);
 	/* The weld table keeps at least half its slots free, in 2^31 at most. */
 	if (tris > (1u << 28))
 		return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
-		                      "'%s' has too many triangles (%zu)", path, tris);
+				      "'%s' has too many triangles (%zu)", path, tris);
 
 	enum thaw_status s = THAW_OK;
 	struct thaw_mesh *m = calloc(1, sizeof(*m));
@@ -88,7 +88,7 @@ static enum thaw_status merge_scene(const struct aiScene *sc, const char *path,
 		m->indices = malloc(sizeof(uint32_t) * 3 * tris);
 	if (!m || !w.slot || !w.pos || !m->indices) {
 		s = thaw_error_set(err, THAW_ERR_NOMEM, path, 0, 0, NULL,
-		                   "out of memory merging '%s'", path);
+				   "out of memory merging '%s'", path);
 		goto err_free;
 	}
 
@@ -103,9 +103,10 @@ static enum thaw_status merge_scene(const struct aiScene *sc, const char *path,
 				const struct aiVector3D *v = &am->mVertices[face->mIndices[k]];
 				float p[3] = {v->x, v->y, v->z};
 				if (!isfinite(p[0]) || !isfinite(p[1]) || !isfinite(p[2])) {
-					s = thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
-					                   "'%s': vertex %u of mesh %u is not finite",
-					                   path, face->mIndices[k], mi);
+					s = thaw_error_set(
+						err, THAW_ERR_MODEL, path, 0, 0, NULL,
+						"'%s': vertex %u of mesh %u is not finite", path,
+						face->mIndices[k], mi);
 					goto err_free;
 				}
 				m->indices[3 * t + k] = weld_add(&w, p);
@@ -139,39 +140,39 @@ enum thaw_status thaw_import_load(const char *path, struct thaw_mesh **out, stru
 	/* assimp's message for a missing file is vague; say why ourselves. */
 	if (stat(path, &st) != 0)
 		return thaw_error_set(err, THAW_ERR_IO, path, 0, 0, NULL, "cannot open '%s': %s",
-		                      path, strerror(errno));
+				      path, strerror(errno));
 	if (S_ISDIR(st.st_mode))
 		return thaw_error_set(err, THAW_ERR_IO, path, 0, 0, NULL, "'%s' is a folder", path);
 	FILE *f = fopen(path, "rb");
 	if (!f)
 		return thaw_error_set(err, THAW_ERR_IO, path, 0, 0, NULL, "cannot read '%s': %s",
-		                      path, strerror(errno));
+				      path, strerror(errno));
 	fclose(f);
 
 	struct aiPropertyStore *props = aiCreatePropertyStore();
 	if (!props)
 		return thaw_error_set(err, THAW_ERR_NOMEM, path, 0, 0, NULL, "out of memory");
 	aiSetImportPropertyInteger(props, AI_CONFIG_PP_RVC_FLAGS,
-	                           aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
-	                                   aiComponent_COLORS | aiComponent_TEXCOORDS |
-	                                   aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS |
-	                                   aiComponent_TEXTURES | aiComponent_LIGHTS |
-	                                   aiComponent_CAMERAS | aiComponent_MATERIALS);
+				   aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
+					   aiComponent_COLORS | aiComponent_TEXCOORDS |
+					   aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS |
+					   aiComponent_TEXTURES | aiComponent_LIGHTS |
+					   aiComponent_CAMERAS | aiComponent_MATERIALS);
 	aiSetImportPropertyInteger(props, AI_CONFIG_PP_SBP_REMOVE,
-	                           aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+				   aiPrimitiveType_POINT | aiPrimitiveType_LINE);
 	/* Triangulate + JoinIdenticalVertices: an indexed triangle mesh.
 	 * RemoveComponent: positions only (see the top of this file).
 	 * PreTransformVertices: a model's parts sit where its node graph puts
 	 * them.  SortByPType: points and lines fall away (a volume needs
 	 * faces).  ValidateDataStructure: broken files fail here, not later. */
 	const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-	                       aiProcess_RemoveComponent | aiProcess_PreTransformVertices |
-	                       aiProcess_SortByPType | aiProcess_ValidateDataStructure;
+			       aiProcess_RemoveComponent | aiProcess_PreTransformVertices |
+			       aiProcess_SortByPType | aiProcess_ValidateDataStructure;
 	const struct aiScene *sc = aiImportFileExWithProperties(path, flags, NULL, props);
 	aiReleasePropertyStore(props);
 	if (!sc)
 		return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
-		                      "assimp cannot read '%s': %s", path, aiGetErrorString());
+				      "assimp cannot read '%s': %s", path, aiGetErrorString());
 
 	enum thaw_status s = merge_scene(sc, path, out, err);
 	aiReleaseImport(sc);

@@ -25,8 +25,14 @@ static int cmp_u64(const void *a, const void *b)
 	return (x > y) - (x < y);
 }
 
-static uint32_t edge_lo(uint64_t e) { return (uint32_t)(e >> 33); }
-static uint32_t edge_hi(uint64_t e) { return (uint32_t)(e >> 1) & 0xffffffffu; }
+static uint32_t edge_lo(uint64_t e)
+{
+	return (uint32_t)(e >> 33);
+}
+static uint32_t edge_hi(uint64_t e)
+{
+	return (uint32_t)(e >> 1) & 0xffffffffu;
+}
 
 static uint32_t uf_find(uint32_t *parent, uint32_t v)
 {
@@ -63,7 +69,7 @@ static void vertex_rel(const struct thaw_mesh *m, uint32_t v, const double c[3],
  * of an open mesh does not depend on the point it is taken about.
  */
 static uint32_t boundary_loops(const struct thaw_mesh *m, const uint64_t *edges, size_t n,
-                               const double c[3], double *cap_vol6)
+			       const double c[3], double *cap_vol6)
 {
 	size_t nv = m->vertex_count;
 	uint32_t *parent = malloc(sizeof(*parent) * nv);
@@ -144,7 +150,7 @@ void thaw_mesh_analyze(const struct thaw_mesh *m, struct thaw_mesh_report *r)
 			used[a] = 1;
 			/* Low bit: traversed high-to-low (needed to cap holes). */
 			edges[n++] = a < b ? (uint64_t)a << 33 | (uint64_t)b << 1
-			                   : (uint64_t)b << 33 | (uint64_t)a << 1 | 1;
+					   : (uint64_t)b << 33 | (uint64_t)a << 1 | 1;
 		}
 	}
 	qsort(edges, n, sizeof(*edges), cmp_u64);

@@ -39,7 +39,8 @@ static void face_outward(struct thaw_mesh *m, uint32_t t, const double out[3])
 		u[k] = (double)b[k] - a[k];
 		v[k] = (double)c[k] - a[k];
 	}
-	double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+	double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2],
+		       u[0] * v[1] - u[1] * v[0]};
 	if (n[0] * out[0] + n[1] * out[1] + n[2] * out[2] < 0) {
 		uint32_t s = ix[1];
 		ix[1] = ix[2];
@@ -62,7 +63,8 @@ static void put_tri(struct thaw_mesh *m, uint32_t *t, uint32_t a, uint32_t b, ui
 	(*t)++;
 }
 
-enum thaw_status thaw_import_box(const float size[3], struct thaw_mesh **out, struct thaw_error *err)
+enum thaw_status thaw_import_box(const float size[3], struct thaw_mesh **out,
+				 struct thaw_error *err)
 {
 	/* Corner v has x at bit 0, y at bit 1, z at bit 2; each face is a quad
 	 * of corners that agree on one bit. */
@@ -73,7 +75,7 @@ enum thaw_status thaw_import_box(const float size[3], struct thaw_mesh **out, st
 	for (int a = 0; a < 3; a++)
 		if (!(size[a] > 0.0f) || !isfinite(size[a]))
 			return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "size",
-			                      "box edge %d must be > 0 m, got %g", a, size[a]);
+					      "box edge %d must be > 0 m, got %g", a, size[a]);
 	struct thaw_mesh *m = mesh_alloc(8, 12);
 	if (!m)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
@@ -94,16 +96,16 @@ enum thaw_status thaw_import_box(const float size[3], struct thaw_mesh **out, st
 }
 
 enum thaw_status thaw_import_sphere(float radius, int segments, int rings, struct thaw_mesh **out,
-                                    struct thaw_error *err)
+				    struct thaw_error *err)
 {
 	*out = NULL;
 	if (!(radius > 0.0f) || !isfinite(radius))
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "size",
-		                      "sphere radius must be > 0 m, got %g", radius);
+				      "sphere radius must be > 0 m, got %g", radius);
 	if (segments < 3 || rings < 2 || segments > 4096 || rings > 4096)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "sphere needs 3..4096 segments and 2..4096 rings, got %d, %d",
-		                      segments, rings);
+				      "sphere needs 3..4096 segments and 2..4096 rings, got %d, %d",
+				      segments, rings);
 	/* Two poles and rings - 1 parallels of `segments` vertices. */
 	uint32_t nv = 2 + (uint32_t)(rings - 1) * (uint32_t)segments;
 	uint32_t nt = 2 * (uint32_t)segments * (uint32_t)(rings - 1);
@@ -127,10 +129,12 @@ enum thaw_status thaw_import_sphere(float radius, int segments, int rings, struc
 	for (int s = 0; s < segments; s++) {
 		put_tri(m, &t, 0, ring_vertex(1, s, segments), ring_vertex(1, s + 1, segments));
 		put_tri(m, &t, nv - 1, ring_vertex(rings - 1, s + 1, segments),
-		        ring_vertex(rings - 1, s, segments));
+			ring_vertex(rings - 1, s, segments));
 		for (int r = 1; r < rings - 1; r++) {
-			uint32_t a = ring_vertex(r, s, segments), b = ring_vertex(r + 1, s, segments);
-			uint32_t c = ring_vertex(r + 1, s + 1, segments), d = ring_vertex(r, s + 1, segments);
+			uint32_t a = ring_vertex(r, s, segments),
+				 b = ring_vertex(r + 1, s, segments);
+			uint32_t c = ring_vertex(r + 1, s + 1, segments),
+				 d = ring_vertex(r, s + 1, segments);
 			put_tri(m, &t, a, b, c);
 			put_tri(m, &t, a, c, d);
 		}
@@ -180,8 +184,8 @@ static void scale_rotate(struct thaw_mesh *m, double s, const float deg[3])
 }
 
 enum thaw_status thaw_import_scene_ice(const struct thaw_scene_ice *ice, const char *scene_path,
-                                       struct thaw_mesh **out, struct thaw_mesh_report *report,
-                                       struct thaw_error *err)
+				       struct thaw_mesh **out, struct thaw_mesh_report *report,
+				       struct thaw_error *err)
 {
 	struct thaw_mesh *m = NULL;
 	enum thaw_status s;
@@ -202,7 +206,7 @@ enum thaw_status thaw_import_scene_ice(const struct thaw_scene_ice *ice, const c
 		break;
 	default:
 		return thaw_error_set(err, THAW_ERR_RANGE, scene_path, 0, 0, "shape",
-		                      "unknown ice shape %d", (int)ice->shape);
+				      "unknown ice shape %d", (int)ice->shape);
 	}
 	if (s)
 		goto err_key;
@@ -212,15 +216,15 @@ enum thaw_status thaw_import_scene_ice(const struct thaw_scene_ice *ice, const c
 		double longest = fmax(hi[0] - lo[0], fmax(hi[1] - lo[1], hi[2] - lo[2]));
 		if (!(longest > 0.0)) {
 			s = thaw_error_set(err, THAW_ERR_MODEL, scene_path, 0, 0, "fit",
-			                   "'%s' is flat in every direction; cannot fit it",
-			                   ice->model);
+					   "'%s' is flat in every direction; cannot fit it",
+					   ice->model);
 			goto err_mesh;
 		}
 		scale = ice->fit / longest;
 	}
 	if (!(scale > 0.0) || !isfinite(scale)) {
 		s = thaw_error_set(err, THAW_ERR_RANGE, scene_path, 0, 0, "scale",
-		                   "scale must be > 0, got %g", scale);
+				   "scale must be > 0, got %g", scale);
 		goto err_mesh;
 	}
 	scale_rotate(m, scale, ice->rotate_deg);
@@ -232,7 +236,8 @@ enum thaw_status thaw_import_scene_ice(const struct thaw_scene_ice *ice, const c
 	};
 	for (uint32_t v = 0; v < m->vertex_count; v++)
 		for (int a = 0; a < 3; a++)
-			m->positions[3 * (size_t)v + a] = (float)(m->positions[3 * (size_t)v + a] + shift[a]);
+			m->positions[3 * (size_t)v + a] =
+				(float)(m->positions[3 * (size_t)v + a] + shift[a]);
 	if (report)
 		thaw_mesh_analyze(m, report);
 	*out = m;

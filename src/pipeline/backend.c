@@ -25,7 +25,7 @@ enum thaw_status run_open_water(struct run *r, struct thaw_error *err)
 	}
 	r->spheres_host = malloc((size_t)r->water->capacity * 4 * sizeof(float));
 	r->sphere_nodes_host = malloc((size_t)thaw_bvh_node_count(r->water->capacity) *
-	                              sizeof(struct thaw_bvh_node));
+				      sizeof(struct thaw_bvh_node));
 	if (!r->spheres_host || !r->sphere_nodes_host)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
 	return THAW_OK;
@@ -70,14 +70,16 @@ static enum thaw_status open_cl(struct run *r, struct thaw_run_report *rep, stru
 {
 	enum thaw_status st;
 	cl_context_properties props[8];
-	const cl_context_properties *p = thaw_share_cl_properties(r->gl, thaw_cl_platform(r->cl), props);
+	const cl_context_properties *p =
+		thaw_share_cl_properties(r->gl, thaw_cl_platform(r->cl), props);
 	int khr = 0;
 	if (p) {
 		/* A GL-sharing context can fail (a CL platform beside another
 		 * vendor's EGL): then keep the plain one. */
 		struct thaw_cl *shared = NULL;
 		struct thaw_error khr_err = {0};
-		if (thaw_cl_create(&(struct thaw_cl_desc){.properties = p}, &shared, &khr_err) == THAW_OK) {
+		if (thaw_cl_create(&(struct thaw_cl_desc){.properties = p}, &shared, &khr_err) ==
+		    THAW_OK) {
 			thaw_cl_destroy(r->cl);
 			r->cl = shared;
 			khr = 1;
@@ -91,7 +93,7 @@ static enum thaw_status open_cl(struct run *r, struct thaw_run_report *rep, stru
 		if (st)
 			return st;
 		snprintf(rep->share_path, sizeof(rep->share_path), "%s",
-		         thaw_share_path_name(thaw_share_path_of(r->share)));
+			 thaw_share_path_name(thaw_share_path_of(r->share)));
 	} else {
 		snprintf(rep->share_path, sizeof(rep->share_path), "read-back");
 	}
@@ -99,19 +101,19 @@ static enum thaw_status open_cl(struct run *r, struct thaw_run_report *rep, stru
 
 	st = thaw_thermal_cl_create(r->cl, r->ice, &r->thermal, err);
 	if (!st && r->water)
-		st = thaw_water_cl_create(r->cl, r->ice, thaw_thermal_cl_buffers(r->thermal), r->water,
-		                          &r->water_cl, err);
+		st = thaw_water_cl_create(r->cl, r->ice, thaw_thermal_cl_buffers(r->thermal),
+					  r->water, &r->water_cl, err);
 	if (!st)
-		st = thaw_surface_cl_create(r->cl, r->ice,
-		                            &(struct thaw_surface_params){.use_water = r->water != NULL},
-		                            &r->surface, err);
+		st = thaw_surface_cl_create(
+			r->cl, r->ice, &(struct thaw_surface_params){.use_water = r->water != NULL},
+			&r->surface, err);
 	if (!st)
 		st = thaw_bvh_cl_create(r->cl, &r->bvh, err);
 	return st;
 }
 
 static enum thaw_status grow_cl(struct run *r, cl_mem *m, size_t *cap, size_t size,
-                                struct thaw_error *err)
+				struct thaw_error *err)
 {
 	if (size == 0)
 		size = 64;
@@ -152,7 +154,7 @@ static void frame_counts(struct thaw_trace_frame *fr, uint32_t tris, uint32_t sp
 
 /* The host copies every tracer path may read, and the stage times. */
 static void frame_finish(const struct run *r, struct thaw_trace_frame *fr, double *ms, double t0,
-                         double t1, double t2)
+			 double t1, double t2)
 {
 	fr->verts_host = r->verts_host;
 	fr->nodes_host = r->nodes_host;
@@ -166,19 +168,19 @@ static void frame_finish(const struct run *r, struct thaw_trace_frame *fr, doubl
 /* Surface + BVHs on OpenCL, into the shared buffers (or plain ones, read
  * back, when there is no GL). */
 static enum thaw_status frame_geometry_cl(struct run *r, struct thaw_trace_frame *fr, double *ms,
-                                          struct thaw_error *err)
+					  struct thaw_error *err)
 {
 	cl_command_queue q = thaw_cl_queue(r->cl);
 	const struct thaw_ice_buffers *ib = thaw_thermal_cl_buffers(r->thermal);
 	double t0 = thaw_now_ms(), t1 = t0, t2 = t0;
 	uint32_t tris = 0, nsph = 0;
-	enum thaw_status st = thaw_surface_cl_count(r->surface, r->ice, ib->cell, ib->latent, ib->water,
-	                                            ib->alive, &tris, err);
+	enum thaw_status st = thaw_surface_cl_count(r->surface, r->ice, ib->cell, ib->latent,
+						    ib->water, ib->alive, &tris, err);
 	if (st)
 		return st;
 	cl_mem water_spheres = r->water_cl ? thaw_water_cl_spheres(r->water_cl, &nsph) : NULL;
 	struct thaw_shared_buffer *bufs[BUF_COUNT] = {&r->verts, &r->nodes, &r->spheres,
-	                                              &r->sphere_nodes};
+						      &r->sphere_nodes};
 	cl_mem mem[BUF_COUNT];
 	for (int i = 0; i < BUF_COUNT; i++) {
 		size_t bytes = frame_bytes(i, tris, nsph);
@@ -203,14 +205,15 @@ static enum thaw_status frame_geometry_cl(struct run *r, struct thaw_trace_frame
 	struct thaw_surface_grid grid;
 	thaw_surface_grid_of(r->surface, &grid);
 	if (tris && (st = thaw_bvh_cl_build(r->bvh, mem[BUF_VERTS], tris, grid.bmin, grid.bmax,
-	                                    mem[BUF_NODES], err)))
+					    mem[BUF_NODES], err)))
 		goto err_shared;
 	if (nsph) {
-		cl_int rc = clEnqueueCopyBuffer(q, water_spheres, mem[BUF_SPHERES], 0, 0,
-		                                frame_bytes(BUF_SPHERES, tris, nsph), 0, NULL, NULL);
+		cl_int rc =
+			clEnqueueCopyBuffer(q, water_spheres, mem[BUF_SPHERES], 0, 0,
+					    frame_bytes(BUF_SPHERES, tris, nsph), 0, NULL, NULL);
 		if ((st = thaw_cl_check(rc, "copying water spheres", err)) ||
 		    (st = thaw_bvh_cl_build_spheres(r->bvh, water_spheres, nsph, r->sphere_bmin,
-		                                    r->sphere_bmax, mem[BUF_SPHERE_NODES], err)))
+						    r->sphere_bmax, mem[BUF_SPHERE_NODES], err)))
 			goto err_shared;
 	}
 	if ((st = thaw_cl_check(clFinish(q), "LBVH build", err)))
@@ -235,14 +238,16 @@ static enum thaw_status frame_geometry_cl(struct run *r, struct thaw_trace_frame
 			r->nodes_host_cap = nn;
 		}
 		if (!r->verts_host || (nn && !r->nodes_host))
-			return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+			return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
+					      "out of memory");
 		void *dst[BUF_COUNT] = {r->verts_host, r->nodes_host, r->spheres_host,
-		                        r->sphere_nodes_host};
+					r->sphere_nodes_host};
 		cl_int rc = CL_SUCCESS;
 		for (int i = 0; i < BUF_COUNT && rc == CL_SUCCESS; i++) {
 			size_t bytes = frame_bytes(i, tris, nsph);
 			if (bytes)
-				rc = clEnqueueReadBuffer(q, mem[i], CL_TRUE, 0, bytes, dst[i], 0, NULL, NULL);
+				rc = clEnqueueReadBuffer(q, mem[i], CL_TRUE, 0, bytes, dst[i], 0,
+							 NULL, NULL);
 		}
 		st = thaw_cl_check(rc, "reading the frame back", err);
 	}
@@ -257,7 +262,7 @@ err_shared:
 }
 
 static enum thaw_status upload(struct thaw_gl *gl, struct thaw_gl_buffer *b, const void *data,
-                               size_t size, struct thaw_error *err)
+			       size_t size, struct thaw_error *err)
 {
 	if (size == 0)
 		size = 64, data = NULL;
@@ -272,7 +277,7 @@ static enum thaw_status upload(struct thaw_gl *gl, struct thaw_gl_buffer *b, con
 
 /* Surface + BVHs with the C twins; uploaded to GL when GL traces. */
 static enum thaw_status frame_geometry_ref(struct run *r, struct thaw_trace_frame *fr, double *ms,
-                                           struct thaw_error *err)
+					   struct thaw_error *err)
 {
 	double t0 = thaw_now_ms();
 	uint32_t tris = 0, nsph = 0;
@@ -280,8 +285,8 @@ static enum thaw_status frame_geometry_ref(struct run *r, struct thaw_trace_fram
 	free(r->verts_host);
 	r->verts_host = NULL;
 	enum thaw_status st = thaw_surface_extract_ref(
-		r->ice, &(struct thaw_surface_params){.use_water = r->water != NULL}, &r->verts_host,
-		&tris, &grid, err);
+		r->ice, &(struct thaw_surface_params){.use_water = r->water != NULL},
+		&r->verts_host, &tris, &grid, err);
 	if (st)
 		return st;
 	double t1 = thaw_now_ms();
@@ -291,23 +296,27 @@ static enum thaw_status frame_geometry_ref(struct run *r, struct thaw_trace_fram
 		r->nodes_host = malloc((size_t)nn * sizeof(*r->nodes_host));
 		r->nodes_host_cap = nn;
 		if (!r->nodes_host)
-			return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+			return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
+					      "out of memory");
 	}
-	if (tris && (st = thaw_bvh_build_ref(r->verts_host, tris, grid.bmin, grid.bmax, r->nodes_host, err)))
+	if (tris && (st = thaw_bvh_build_ref(r->verts_host, tris, grid.bmin, grid.bmax,
+					     r->nodes_host, err)))
 		return st;
 	if (r->water) {
 		nsph = thaw_water_spheres(r->water, r->spheres_host, r->water->capacity);
-		if (nsph && (st = thaw_bvh_build_spheres_ref(r->spheres_host, nsph, r->sphere_bmin,
-		                                             r->sphere_bmax, r->sphere_nodes_host, err)))
+		if (nsph &&
+		    (st = thaw_bvh_build_spheres_ref(r->spheres_host, nsph, r->sphere_bmin,
+						     r->sphere_bmax, r->sphere_nodes_host, err)))
 			return st;
 	}
 	double t2 = thaw_now_ms();
 	frame_counts(fr, tris, nsph);
 	if (r->gl) {
 		const void *src[BUF_COUNT] = {r->verts_host, r->nodes_host, r->spheres_host,
-		                              r->sphere_nodes_host};
+					      r->sphere_nodes_host};
 		for (int i = 0; i < BUF_COUNT; i++)
-			if ((st = upload(r->gl, &r->up[i], src[i], frame_bytes(i, tris, nsph), err)))
+			if ((st = upload(r->gl, &r->up[i], src[i], frame_bytes(i, tris, nsph),
+					 err)))
 				return st;
 		fr->verts = &r->up[BUF_VERTS];
 		fr->nodes = &r->up[BUF_NODES];
@@ -320,37 +329,37 @@ static enum thaw_status frame_geometry_ref(struct run *r, struct thaw_trace_fram
 
 /* The backends' operations, each a thin call into its stage. */
 static enum thaw_status thermal_cl(struct run *r, const struct thaw_thermal_params *tp,
-                                   struct thaw_thermal_totals *totals, struct thaw_error *err)
+				   struct thaw_thermal_totals *totals, struct thaw_error *err)
 {
 	return thaw_thermal_cl_step(r->thermal, tp, 1, totals, err);
 }
 
 static enum thaw_status thermal_ref(struct run *r, const struct thaw_thermal_params *tp,
-                                    struct thaw_thermal_totals *totals, struct thaw_error *err)
+				    struct thaw_thermal_totals *totals, struct thaw_error *err)
 {
 	return thaw_thermal_step_ref(r->ice, tp, 1, totals, err);
 }
 
 static enum thaw_status water_cl(struct run *r, float dt, struct thaw_water_stats *ws,
-                                 struct thaw_error *err)
+				 struct thaw_error *err)
 {
 	return thaw_water_cl_step(r->water_cl, dt, ws, err);
 }
 
 static enum thaw_status water_ref(struct run *r, float dt, struct thaw_water_stats *ws,
-                                  struct thaw_error *err)
+				  struct thaw_error *err)
 {
 	return thaw_water_step_ref(r->ice, r->water, dt, ws, err);
 }
 
 static enum thaw_status render_gl(struct run *r, const struct thaw_trace_frame *fr,
-                                  struct thaw_error *err)
+				  struct thaw_error *err)
 {
 	return thaw_trace_gl_render(r->tracer, fr, r->rgb, err);
 }
 
 static enum thaw_status render_ref(struct run *r, const struct thaw_trace_frame *fr,
-                                   struct thaw_error *err)
+				   struct thaw_error *err)
 {
 	return thaw_trace_ref_render(r->scene, fr, r->rgb, err);
 }
@@ -362,9 +371,8 @@ static const struct run_physics physics_ref = {"C", thermal_ref, water_ref, fram
 static const struct run_tracer tracer_gl = {"GL", render_gl};
 static const struct run_tracer tracer_ref = {"C", render_ref};
 
-enum thaw_status run_open_backends(struct run *r, enum thaw_device device,
-                                   enum thaw_tracer tracer, struct thaw_run_report *rep,
-                                   struct thaw_error *err)
+enum thaw_status run_open_backends(struct run *r, enum thaw_device device, enum thaw_tracer tracer,
+				   struct thaw_run_report *rep, struct thaw_error *err)
 {
 	enum thaw_status st = open_tracer(r, tracer, err);
 	if (st)

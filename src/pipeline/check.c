@@ -29,7 +29,7 @@ static uint64_t ice_bytes(uint64_t cells, uint64_t particles)
 {
 	const struct thaw_ice *z = NULL;
 	uint64_t per = 3 * sizeof(*z->ijk) + 6 * sizeof(*z->nbr) + sizeof(*z->temperature) +
-	               sizeof(*z->latent) + sizeof(*z->water) + sizeof(*z->alive);
+		       sizeof(*z->latent) + sizeof(*z->water) + sizeof(*z->alive);
 	return sizeof(*z) + cells * sizeof(*z->cell) + particles * per;
 }
 
@@ -72,7 +72,7 @@ static double mib(uint64_t bytes)
 /* Refuse a run whose estimate is above the memory available, naming the key
  * that asks for most of it. */
 static enum thaw_status fits(const struct thaw_scene *s, const struct thaw_run_estimate *e,
-                             uint64_t lattice, uint64_t water, int fine, struct thaw_error *err)
+			     uint64_t lattice, uint64_t water, int fine, struct thaw_error *err)
 {
 	uint64_t image = image_bytes(s), total = lattice + image + water;
 	if (!e->available_bytes || total <= e->available_bytes)
@@ -80,11 +80,11 @@ static enum thaw_status fits(const struct thaw_scene *s, const struct thaw_run_e
 	char key[64] = "render.width";
 	if (image < lattice + water)
 		snprintf(key, sizeof(key), "ice[%d].resolution", fine);
-	return thaw_error_set(err, THAW_ERR_RANGE, s->path, 0, 0, key,
-	                      "the run needs about %.0f MiB (lattice %.0f, image %.0f, water %.0f), "
-	                      "above the %.0f MiB of memory available",
-	                      mib(total), mib(lattice), mib(image), mib(water),
-	                      mib(e->available_bytes));
+	return thaw_error_set(
+		err, THAW_ERR_RANGE, s->path, 0, 0, key,
+		"the run needs about %.0f MiB (lattice %.0f, image %.0f, water %.0f), "
+		"above the %.0f MiB of memory available",
+		mib(total), mib(lattice), mib(image), mib(water), mib(e->available_bytes));
 }
 
 /* An import, lattice or voxelization refusal of body i: the lattice's
@@ -100,7 +100,8 @@ static void body_blame(struct thaw_error *err, const struct thaw_scene *s, int i
 	} else if (s->ice[i].shape == THAW_SHAPE_MODEL) {
 		char msg[sizeof(err->message)];
 		snprintf(msg, sizeof(msg), "%s", err->message);
-		snprintf(err->message, sizeof(err->message), "'%.300s': %.400s", s->ice[i].model, msg);
+		snprintf(err->message, sizeof(err->message), "'%.300s': %.400s", s->ice[i].model,
+			 msg);
 		snprintf(key, sizeof(key), "ice[%d].model", i);
 	} else {
 		snprintf(key, sizeof(key), "ice[%d].shape", i);
@@ -111,9 +112,10 @@ static void body_blame(struct thaw_error *err, const struct thaw_scene *s, int i
 /* The lattice the bodies' lattices make merged, as thaw_ice_merge spans
  * it, and its limits, before any is allocated. */
 static enum thaw_status span(const struct thaw_scene *s, int32_t (*dims)[3], float (*origin)[3],
-                             float h, int fine, struct thaw_run_estimate *e, struct thaw_error *err)
+			     float h, int fine, struct thaw_run_estimate *e, struct thaw_error *err)
 {
-	int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
+	int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX},
+		hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
 	for (int i = 0; i < s->ice_count; i++)
 		for (int a = 0; a < 3; a++) {
 			int64_t k = (int64_t)nearbyint(origin[i][a] / (double)h);
@@ -127,12 +129,13 @@ static enum thaw_status span(const struct thaw_scene *s, int32_t (*dims)[3], flo
 		if (hi[a] - lo[a] > THAW_VOXEL_MAX_DIM || cells > THAW_VOXEL_MAX_CELLS) {
 			char key[64];
 			snprintf(key, sizeof(key), "ice[%d].resolution", fine);
-			return thaw_error_set(err, THAW_ERR_RANGE, s->path, 0, 0, key,
-			                      "the bodies span a lattice of %lld x %lld x %lld cells at "
-			                      "h = %g m, above %d a side or %u in all",
-			                      (long long)(hi[0] - lo[0]), (long long)(hi[1] - lo[1]),
-			                      (long long)(hi[2] - lo[2]), h, THAW_VOXEL_MAX_DIM,
-			                      THAW_VOXEL_MAX_CELLS);
+			return thaw_error_set(
+				err, THAW_ERR_RANGE, s->path, 0, 0, key,
+				"the bodies span a lattice of %lld x %lld x %lld cells at "
+				"h = %g m, above %d a side or %u in all",
+				(long long)(hi[0] - lo[0]), (long long)(hi[1] - lo[1]),
+				(long long)(hi[2] - lo[2]), h, THAW_VOXEL_MAX_DIM,
+				THAW_VOXEL_MAX_CELLS);
 		}
 	for (int a = 0; a < 3; a++)
 		e->dims[a] = (int32_t)(hi[a] - lo[a]);
@@ -152,7 +155,7 @@ static struct thaw_voxel_desc body_desc(const struct thaw_scene *s, int i, float
 /* Import every ice body, work out each one's lattice on one snapped grid
  * and the memory it takes, then voxelize each and merge. */
 static enum thaw_status build_ice(struct run *r, struct thaw_run_estimate *e, int *fine_out,
-                                  struct thaw_error *err)
+				  struct thaw_error *err)
 {
 	const struct thaw_scene *s = r->scene;
 	struct thaw_mesh *meshes[THAW_SCENE_MAX_ICE] = {0};
@@ -232,13 +235,13 @@ static enum thaw_status build_ice(struct run *r, struct thaw_run_estimate *e, in
 		return st;
 	if (s->ice_count > 1)
 		lattice += ice_bytes((uint64_t)r->ice->dims[0] * r->ice->dims[1] * r->ice->dims[2],
-		                     r->ice->count);
+				     r->ice->count);
 	e->lattice_bytes = lattice;
 	memcpy(e->dims, r->ice->dims, sizeof(e->dims));
 	e->h = r->ice->h;
 	e->particles = r->ice->count;
 	snprintf(e->voxel_method, sizeof(e->voxel_method), "%s",
-	         thaw_voxel_method_name(r->ice->method));
+		 thaw_voxel_method_name(r->ice->method));
 	return THAW_OK;
 }
 
@@ -253,11 +256,11 @@ static enum thaw_status dir_check(const struct thaw_scene *s, struct thaw_error 
 	if (stat(path, &sb) == 0) {
 		if (!S_ISDIR(sb.st_mode))
 			return thaw_error_set(err, THAW_ERR_IO, s->path, 0, 0, "output.dir",
-			                      "'%.400s' is not a folder", s->output.dir);
+					      "'%.400s' is not a folder", s->output.dir);
 		if (access(path, W_OK | X_OK) != 0)
 			return thaw_error_set(err, THAW_ERR_IO, s->path, 0, 0, "output.dir",
-			                      "cannot write into '%.400s': %s", s->output.dir,
-			                      strerror(errno));
+					      "cannot write into '%.400s': %s", s->output.dir,
+					      strerror(errno));
 		return THAW_OK;
 	}
 	int e = errno;
@@ -279,7 +282,8 @@ static enum thaw_status dir_check(const struct thaw_scene *s, struct thaw_error 
 	}
 	if (e)
 		return thaw_error_set(err, THAW_ERR_IO, s->path, 0, 0, "output.dir",
-		                      "cannot create folder '%.400s': %s", s->output.dir, strerror(e));
+				      "cannot create folder '%.400s': %s", s->output.dir,
+				      strerror(e));
 	return THAW_OK;
 }
 
@@ -311,8 +315,9 @@ enum thaw_status run_prepare(struct run *r, struct thaw_run_estimate *e, struct 
 			return st;
 		}
 		e->water_capacity = got.capacity;
-		e->water_bytes = bytes + (uint64_t)got.capacity * 4 * sizeof(float) +
-		                 (uint64_t)thaw_bvh_node_count(got.capacity) * sizeof(struct thaw_bvh_node);
+		e->water_bytes =
+			bytes + (uint64_t)got.capacity * 4 * sizeof(float) +
+			(uint64_t)thaw_bvh_node_count(got.capacity) * sizeof(struct thaw_bvh_node);
 	}
 	if ((st = thaw_trace_scene_check(s, err)) || (st = dir_check(s, err)))
 		return st;
@@ -321,7 +326,7 @@ enum thaw_status run_prepare(struct run *r, struct thaw_run_estimate *e, struct 
 }
 
 enum thaw_status thaw_run_check(const struct thaw_scene *scene, struct thaw_run_estimate *est,
-                                struct thaw_error *err)
+				struct thaw_error *err)
 {
 	struct thaw_run_estimate local;
 	struct run r = {.scene = scene};
@@ -334,16 +339,17 @@ void thaw_run_estimate_print(const struct thaw_run_estimate *e, FILE *f)
 {
 	for (int i = 0; i < e->ice_count; i++) {
 		const struct thaw_mesh_report *m = &e->meshes[i];
-		fprintf(f, "# ice[%d]: %u triangles, %u vertices, %u open edges (%u holes), "
-		           "%u non-manifold edges, %s\n",
-		        i, m->triangles, m->vertices, m->boundary_edges, m->holes, m->nonmanifold_edges,
-		        m->closed ? "closed" : "open");
+		fprintf(f,
+			"# ice[%d]: %u triangles, %u vertices, %u open edges (%u holes), "
+			"%u non-manifold edges, %s\n",
+			i, m->triangles, m->vertices, m->boundary_edges, m->holes,
+			m->nonmanifold_edges, m->closed ? "closed" : "open");
 	}
 	fprintf(f, "# lattice: %d x %d x %d cells, h = %.4g m, %u ice particles (%s)\n", e->dims[0],
-	        e->dims[1], e->dims[2], e->h, e->particles, e->voxel_method);
+		e->dims[1], e->dims[2], e->h, e->particles, e->voxel_method);
 	fprintf(f, "# memory: about %.1f MiB: lattice %.1f, image %.1f, water %.1f (%u slots)",
-	        mib(e->total_bytes), mib(e->lattice_bytes), mib(e->image_bytes), mib(e->water_bytes),
-	        e->water_capacity);
+		mib(e->total_bytes), mib(e->lattice_bytes), mib(e->image_bytes),
+		mib(e->water_bytes), e->water_capacity);
 	if (e->available_bytes)
 		fprintf(f, "; %.0f MiB available\n", mib(e->available_bytes));
 	else

@@ -14,12 +14,13 @@
 #include "thaw/image.h"
 
 /* The stages hand each other raw buffers: their layouts must agree. */
-_Static_assert(THAW_BVH_VERTEX_FLOATS == THAW_VERTEX_FLOATS, "bvh and surface vertex layouts differ");
+_Static_assert(THAW_BVH_VERTEX_FLOATS == THAW_VERTEX_FLOATS,
+	       "bvh and surface vertex layouts differ");
 _Static_assert(THAW_BVH_SPHERE_FLOATS == 4 && THAW_TRACE_FLOATS_PER_SPHERE == 4,
-               "water spheres are 4 floats: centre, radius");
+	       "water spheres are 4 floats: centre, radius");
 _Static_assert(sizeof(struct thaw_bvh_node) == sizeof(struct thaw_trace_node) &&
-                       sizeof(struct thaw_bvh_node) == 32,
-               "bvh and trace node layouts differ");
+		       sizeof(struct thaw_bvh_node) == 32,
+	       "bvh and trace node layouts differ");
 
 const char *thaw_stage_name(enum thaw_stage s)
 {
@@ -77,12 +78,12 @@ static enum thaw_status make_dir(const struct thaw_scene *s, struct thaw_error *
 	}
 	if (mkdir(path, 0777) != 0 && errno != EEXIST)
 		return thaw_error_set(err, THAW_ERR_IO, s->path, 0, 0, "output.dir",
-		                      "cannot create folder '%.400s': %s", s->output.dir,
-		                      strerror(errno));
+				      "cannot create folder '%.400s': %s", s->output.dir,
+				      strerror(errno));
 	struct stat sb;
 	if (stat(path, &sb) != 0 || !S_ISDIR(sb.st_mode))
 		return thaw_error_set(err, THAW_ERR_IO, s->path, 0, 0, "output.dir",
-		                      "'%.400s' is not a folder", s->output.dir);
+				      "'%.400s' is not a folder", s->output.dir);
 	return THAW_OK;
 }
 
@@ -90,7 +91,8 @@ static void progress(int frame, int frames, double start_ms)
 {
 	double el = (thaw_now_ms() - start_ms) / 1000.0;
 	double eta = frame > 0 ? el / frame * (frames - frame) : 0.0;
-	fprintf(stderr, "\rthaw: frame %d/%d  elapsed %.1f s  ETA %.1f s   ", frame, frames, el, eta);
+	fprintf(stderr, "\rthaw: frame %d/%d  elapsed %.1f s  ETA %.1f s   ", frame, frames, el,
+		eta);
 	if (frame == frames)
 		fputc('\n', stderr);
 	fflush(stderr);
@@ -105,7 +107,7 @@ static int cmp_double(const void *a, const void *b)
 /* Everything before the first frame: the checks (thaw check's too), the
  * water stage, the output folder, the backends and the frame buffer. */
 static enum thaw_status open_run(struct run *r, const struct thaw_run_desc *desc,
-                                 struct thaw_run_report *rep, struct thaw_error *err)
+				 struct thaw_run_report *rep, struct thaw_error *err)
 {
 	const struct thaw_scene *s = r->scene;
 	struct thaw_run_estimate est;
@@ -116,17 +118,17 @@ static enum thaw_status open_run(struct run *r, const struct thaw_run_desc *desc
 	for (int i = 0; i < est.ice_count; i++) {
 		const struct thaw_mesh_report *m = &est.meshes[i];
 		thaw_log_info("ice[%d]: %u triangles, %u vertices, %u open edges (%u holes), "
-		              "%u non-manifold edges",
-		              i, m->triangles, m->vertices, m->boundary_edges, m->holes,
-		              m->nonmanifold_edges);
+			      "%u non-manifold edges",
+			      i, m->triangles, m->vertices, m->boundary_edges, m->holes,
+			      m->nonmanifold_edges);
 	}
 	snprintf(rep->voxel_method, sizeof(rep->voxel_method), "%s", est.voxel_method);
 	thaw_log_info("voxelized: %u ice particles on a %dx%dx%d lattice, h = %.4g m (%s)",
-	              r->ice->count, r->ice->dims[0], r->ice->dims[1], r->ice->dims[2], r->ice->h,
-	              rep->voxel_method);
+		      r->ice->count, r->ice->dims[0], r->ice->dims[1], r->ice->dims[2], r->ice->h,
+		      rep->voxel_method);
 	thaw_log_verbose("memory: about %.1f MiB (lattice %.1f, image %.1f, water %.1f)",
-	                 MIB(est.total_bytes), MIB(est.lattice_bytes), MIB(est.image_bytes),
-	                 MIB(est.water_bytes));
+			 MIB(est.total_bytes), MIB(est.lattice_bytes), MIB(est.image_bytes),
+			 MIB(est.water_bytes));
 	if ((s->water.enabled && (st = run_open_water(r, err))) || (st = make_dir(s, err)) ||
 	    (st = run_open_backends(r, desc->device, desc->tracer, rep, err)))
 		return st;
@@ -141,7 +143,7 @@ static enum thaw_status open_run(struct run *r, const struct thaw_run_desc *desc
 struct sim {
 	struct thaw_thermal_params tp;
 	struct thaw_thermal_totals totals;
-	struct thaw_water_stats ws;       /* the last water call's */
+	struct thaw_water_stats ws;	  /* the last water call's */
 	struct thaw_water_stats frame_ws; /* summed over the frame's calls */
 };
 
@@ -160,7 +162,7 @@ static enum thaw_status simulate(struct run *r, struct sim *m, double *ms, struc
 			/* A refused time step is the scene's fault: name it. */
 			if (st == THAW_ERR_RANGE && err && !err->file[0])
 				snprintf(err->file, sizeof(err->file), "%.*s",
-				         (int)sizeof(err->file) - 1, s->path);
+					 (int)sizeof(err->file) - 1, s->path);
 			return st;
 		}
 		m->tp.first_step++;
@@ -184,8 +186,8 @@ static enum thaw_status simulate(struct run *r, struct sim *m, double *ms, struc
 
 /* Frame f drawn and written: geometry, trace, PNG, the report, stats. */
 static enum thaw_status draw(struct run *r, const struct sim *m, int f, double *ms,
-                             struct thaw_stats *stats, struct thaw_run_report *rep,
-                             struct thaw_error *err)
+			     struct thaw_stats *stats, struct thaw_run_report *rep,
+			     struct thaw_error *err)
 {
 	const struct thaw_scene *s = r->scene;
 	struct thaw_trace_frame fr = {0};
@@ -200,7 +202,8 @@ static enum thaw_status draw(struct run *r, const struct sim *m, int f, double *
 	if (s->output.write_png) {
 		char path[1400];
 		snprintf(path, sizeof(path), "%s/%s%04d.png", s->output.dir, s->output.prefix, f);
-		if ((st = thaw_image_write_png(path, s->render.width, s->render.height, r->rgb, err)))
+		if ((st = thaw_image_write_png(path, s->render.width, s->render.height, r->rgb,
+					       err)))
 			return st;
 	}
 	ms[THAW_STAGE_OUTPUT] = thaw_now_ms() - t4;
@@ -234,7 +237,7 @@ static enum thaw_status draw(struct run *r, const struct sim *m, int f, double *
 
 /* Each stage's total and median over the frames run. */
 static enum thaw_status stage_times(struct thaw_run_report *rep, const double *per_frame,
-                                    struct thaw_error *err)
+				    struct thaw_error *err)
 {
 	int n = rep->frames;
 	double *col = malloc(((size_t)n + 1) * sizeof(double));
@@ -247,14 +250,14 @@ static enum thaw_status stage_times(struct thaw_run_report *rep, const double *p
 		}
 		qsort(col, (size_t)n, sizeof(double), cmp_double);
 		rep->stage_median_ms[k] =
-		        n ? (n % 2 ? col[n / 2] : 0.5 * (col[n / 2 - 1] + col[n / 2])) : 0;
+			n ? (n % 2 ? col[n / 2] : 0.5 * (col[n / 2 - 1] + col[n / 2])) : 0;
 	}
 	free(col);
 	return THAW_OK;
 }
 
 enum thaw_status thaw_run(const struct thaw_run_desc *desc, struct thaw_run_report *report,
-                          struct thaw_error *err)
+			  struct thaw_error *err)
 {
 	struct thaw_run_report rep_local;
 	struct thaw_run_report *rep = report ? report : &rep_local;
@@ -304,15 +307,16 @@ out:
 
 void thaw_run_report_print(const struct thaw_run_report *r, FILE *f)
 {
-	fprintf(f, "thaw: %d frames, %u -> %u ice particles, %u water particles, %u -> %u triangles, "
-	           "voxelization %s, sharing %s\n",
-	        r->frames, r->particles_initial, r->particles_final, r->water_particles_last,
-	        r->triangles_first, r->triangles_last, r->voxel_method, r->share_path);
+	fprintf(f,
+		"thaw: %d frames, %u -> %u ice particles, %u water particles, %u -> %u triangles, "
+		"voxelization %s, sharing %s\n",
+		r->frames, r->particles_initial, r->particles_final, r->water_particles_last,
+		r->triangles_first, r->triangles_last, r->voxel_method, r->share_path);
 	fprintf(f, "  %-8s %12s %12s %12s\n", "stage", "total ms", "ms/frame", "median ms");
 	double total = 0;
 	for (int k = 0; k < THAW_STAGE_COUNT; k++) {
 		fprintf(f, "  %-8s %12.1f %12.2f %12.2f\n", thaw_stage_name(k), r->stage_ms[k],
-		        r->frames ? r->stage_ms[k] / r->frames : 0.0, r->stage_median_ms[k]);
+			r->frames ? r->stage_ms[k] / r->frames : 0.0, r->stage_median_ms[k]);
 		total += r->stage_ms[k];
 	}
 	fprintf(f, "  %-8s %12.1f %12.2f\n", "all", total, r->frames ? total / r->frames : 0.0);

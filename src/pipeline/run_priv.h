@@ -26,18 +26,19 @@ struct run;
 struct run_physics {
 	const char *name; /* "OpenCL" or "C" */
 	enum thaw_status (*thermal_step)(struct run *r, const struct thaw_thermal_params *tp,
-	                                 struct thaw_thermal_totals *totals, struct thaw_error *err);
+					 struct thaw_thermal_totals *totals,
+					 struct thaw_error *err);
 	enum thaw_status (*water_step)(struct run *r, float dt, struct thaw_water_stats *ws,
-	                               struct thaw_error *err);
+				       struct thaw_error *err);
 	enum thaw_status (*geometry)(struct run *r, struct thaw_trace_frame *fr, double *ms,
-	                             struct thaw_error *err);
+				     struct thaw_error *err);
 };
 
 /* What draws a frame into r->rgb. */
 struct run_tracer {
 	const char *name; /* "GL" or "C" */
 	enum thaw_status (*render)(struct run *r, const struct thaw_trace_frame *fr,
-	                           struct thaw_error *err);
+				   struct thaw_error *err);
 };
 
 /* Everything a run holds; released by run_release in reverse order. */
@@ -51,26 +52,25 @@ struct run {
 	struct thaw_cl *cl;
 	struct thaw_share *share;
 	struct thaw_thermal_cl *thermal;
-	struct thaw_water *water;      /* NULL when the scene turns water off */
+	struct thaw_water *water; /* NULL when the scene turns water off */
 	struct thaw_water_cl *water_cl;
 	float sphere_bmin[3], sphere_bmax[3];
 	struct thaw_surface_cl *surface;
 	struct thaw_bvh_cl *bvh;
 	/* CL + GL: the shared soup and nodes.  CL without GL: plain buffers. */
 	struct thaw_shared_buffer verts, nodes, spheres, sphere_nodes;
-	cl_mem plain[4];               /* same four, when there is no GL */
+	cl_mem plain[4]; /* same four, when there is no GL */
 	size_t plain_cap[4];
 	/* Host copies (C path, or CL without GL). */
 	float *verts_host;
 	struct thaw_bvh_node *nodes_host;
 	size_t nodes_host_cap;
-	float *spheres_host;           /* 4 floats per water particle slot */
+	float *spheres_host; /* 4 floats per water particle slot */
 	struct thaw_bvh_node *sphere_nodes_host;
 	/* C path + GL tracer: uploaded each frame. */
 	struct thaw_gl_buffer up[4];
 	uint8_t *rgb;
 };
-
 
 /* settings.c: the scene's values as the stages' settings. */
 struct thaw_water_params run_water_params(const struct thaw_scene *s, const struct thaw_ice *ice);
@@ -82,9 +82,8 @@ enum thaw_status run_prepare(struct run *r, struct thaw_run_estimate *e, struct 
 
 /* backend.c: the water stage's host side, the devices and their tables. */
 enum thaw_status run_open_water(struct run *r, struct thaw_error *err);
-enum thaw_status run_open_backends(struct run *r, enum thaw_device device,
-                                   enum thaw_tracer tracer, struct thaw_run_report *rep,
-                                   struct thaw_error *err);
+enum thaw_status run_open_backends(struct run *r, enum thaw_device device, enum thaw_tracer tracer,
+				   struct thaw_run_report *rep, struct thaw_error *err);
 
 /* run.c */
 void run_release(struct run *r);

@@ -9,12 +9,11 @@
 
 /* The scene stores these as the ints its key table's names are indexed
  * by (src/scene/scene_keys.c); scene.h documents the codes. */
-_Static_assert(THAW_CONDUCTION_SPH == 0 && THAW_CONDUCTION_THESIS == 1 &&
-                   THAW_CONDUCTION_NONE == 2,
-               "scene.h's thermal.conduction codes (0 sph, 1 thesis, 2 none) are enum "
-               "thaw_conduction's");
+_Static_assert(THAW_CONDUCTION_SPH == 0 && THAW_CONDUCTION_THESIS == 1 && THAW_CONDUCTION_NONE == 2,
+	       "scene.h's thermal.conduction codes (0 sph, 1 thesis, 2 none) are enum "
+	       "thaw_conduction's");
 _Static_assert(THAW_SUBSTEP_AUTO == 0 && THAW_SUBSTEP_REFUSE == 1,
-               "scene.h's thermal.substep codes (0 auto, 1 refuse) are enum thaw_substep's");
+	       "scene.h's thermal.substep codes (0 auto, 1 refuse) are enum thaw_substep's");
 
 /* Name the scene file and a key path in an error a stage raised (the
  * stages know neither). */
@@ -57,9 +56,9 @@ struct thaw_water_params run_water_params(const struct thaw_scene *s, const stru
 		.viscosity = s->water.viscosity,
 		/* the scene's budget is per frame; the stage runs once a step */
 		.max_substeps = thaw_water_substeps_per_call(s->water.max_substeps,
-		                                             s->simulation.steps_per_frame),
+							     s->simulation.steps_per_frame),
 		.flags = (s->water.tension ? 0 : THAW_WATER_NO_TENSION) |
-		         (s->water.viscosity > 0 ? 0 : THAW_WATER_NO_VISCOSITY),
+			 (s->water.viscosity > 0 ? 0 : THAW_WATER_NO_VISCOSITY),
 	};
 	float lo[3], hi[3];
 	for (int a = 0; a < 3; a++) {
@@ -81,7 +80,8 @@ struct thaw_water_params run_water_params(const struct thaw_scene *s, const stru
  * rest (particle volume, bounds, capacity) follow from the ice. */
 void run_water_blame(struct thaw_error *err, const struct thaw_scene *s)
 {
-	static const char *const keys[] = {"flow_speed", "launch_speed", "viscosity", "max_substeps"};
+	static const char *const keys[] = {"flow_speed", "launch_speed", "viscosity",
+					   "max_substeps"};
 	char key[64] = "water";
 	if (!err)
 		return;

@@ -24,7 +24,10 @@ const char *thaw_share_path_name(enum thaw_share_path p)
 	return "?";
 }
 
-enum thaw_share_path thaw_share_path_of(const struct thaw_share *s) { return s->path; }
+enum thaw_share_path thaw_share_path_of(const struct thaw_share *s)
+{
+	return s->path;
+}
 
 static int platform_has(cl_platform_id p, const char *ext)
 {
@@ -34,7 +37,7 @@ static int platform_has(cl_platform_id p, const char *ext)
 }
 
 const cl_context_properties *thaw_share_cl_properties(struct thaw_gl *gl, cl_platform_id platform,
-                                                      cl_context_properties props[8])
+						      cl_context_properties props[8])
 {
 	if (!gl || !platform_has(platform, "cl_khr_gl_sharing"))
 		return NULL;
@@ -51,7 +54,7 @@ const cl_context_properties *thaw_share_cl_properties(struct thaw_gl *gl, cl_pla
 
 /* The CL side of b for the current path; the GL buffer exists already. */
 static enum thaw_status wrap(struct thaw_share *s, struct thaw_shared_buffer *b,
-                             struct thaw_error *err)
+			     struct thaw_error *err)
 {
 	cl_int rc;
 	cl_context ctx = thaw_cl_context(s->cl);
@@ -60,8 +63,8 @@ static enum thaw_status wrap(struct thaw_share *s, struct thaw_shared_buffer *b,
 		b->cl = clCreateFromGLBuffer(ctx, CL_MEM_READ_WRITE, b->gl.name, &rc);
 		return thaw_cl_check(rc, "clCreateFromGLBuffer", err);
 	case THAW_SHARE_ZERO_COPY:
-		b->cl = clCreateBuffer(ctx, CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, b->capacity, b->gl.map,
-		                       &rc);
+		b->cl = clCreateBuffer(ctx, CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, b->capacity,
+				       b->gl.map, &rc);
 		return thaw_cl_check(rc, "clCreateBuffer(CL_MEM_USE_HOST_PTR)", err);
 	case THAW_SHARE_COPY:
 		b->cl = clCreateBuffer(ctx, CL_MEM_READ_WRITE, b->capacity, NULL, &rc);
@@ -81,7 +84,7 @@ void thaw_shared_buffer_release(struct thaw_shared_buffer *b)
 }
 
 enum thaw_status thaw_share_ensure(struct thaw_share *s, struct thaw_shared_buffer *b, size_t size,
-                                   struct thaw_error *err)
+				   struct thaw_error *err)
 {
 	if (size == 0)
 		size = 64; /* GL and CL both refuse empty buffers */
@@ -91,7 +94,8 @@ enum thaw_status thaw_share_ensure(struct thaw_share *s, struct thaw_shared_buff
 	size_t cap = size + size / 2;
 	cap = (cap + 4095) & ~(size_t)4095;
 	/* The KHR path wraps any GL buffer; the others need it mapped. */
-	enum thaw_status st = thaw_gl_buffer_create(s->gl, cap, s->path != THAW_SHARE_KHR, &b->gl, err);
+	enum thaw_status st =
+		thaw_gl_buffer_create(s->gl, cap, s->path != THAW_SHARE_KHR, &b->gl, err);
 	if (st)
 		return st;
 	b->capacity = cap;
@@ -123,7 +127,8 @@ static int zero_copy_works(struct thaw_share *s, struct thaw_error *err)
 	memset(probe.gl.map, 0, 256);
 	const cl_uint pattern = 0xA5C3E10Fu;
 	cl_command_queue q = thaw_cl_queue(s->cl);
-	cl_int rc = clEnqueueFillBuffer(q, probe.cl, &pattern, sizeof(pattern), 0, 256, 0, NULL, NULL);
+	cl_int rc =
+		clEnqueueFillBuffer(q, probe.cl, &pattern, sizeof(pattern), 0, 256, 0, NULL, NULL);
 	if (rc == CL_SUCCESS)
 		rc = sync_host_ptr(q, probe.cl, 256);
 	if (rc == CL_SUCCESS)
@@ -144,13 +149,13 @@ static int khr_works(struct thaw_share *s, struct thaw_error *err)
 		return 0;
 	struct thaw_shared_buffer *bufs[1] = {&probe};
 	int ok = thaw_share_begin_cl(s, bufs, 1, err) == THAW_OK &&
-	         thaw_share_end_cl(s, bufs, 1, err) == THAW_OK;
+		 thaw_share_end_cl(s, bufs, 1, err) == THAW_OK;
 	thaw_shared_buffer_release(&probe);
 	return ok;
 }
 
 enum thaw_status thaw_share_create(struct thaw_gl *gl, struct thaw_cl *cl, int khr,
-                                   struct thaw_share **out, struct thaw_error *err)
+				   struct thaw_share **out, struct thaw_error *err)
 {
 	struct thaw_share *s = calloc(1, sizeof(*s));
 	if (!s)
@@ -166,38 +171,45 @@ enum thaw_status thaw_share_create(struct thaw_gl *gl, struct thaw_cl *cl, int k
 	} else if (zero_copy_works(s, &probe_err)) {
 		s->path = THAW_SHARE_ZERO_COPY;
 	} else {
-		thaw_log_verbose("zero-copy CL/GL sharing unavailable (%s); using one copy per frame",
-		                 probe_err.message[0] ? probe_err.message : "bytes did not show");
+		thaw_log_verbose(
+			"zero-copy CL/GL sharing unavailable (%s); using one copy per frame",
+			probe_err.message[0] ? probe_err.message : "bytes did not show");
 		s->path = THAW_SHARE_COPY;
 	}
 	*out = s;
 	return THAW_OK;
 }
 
-void thaw_share_destroy(struct thaw_share *s) { free(s); }
+void thaw_share_destroy(struct thaw_share *s)
+{
+	free(s);
+}
 
 enum thaw_status thaw_share_begin_cl(struct thaw_share *s, struct thaw_shared_buffer *const *bufs,
-                                     int n, struct thaw_error *err)
+				     int n, struct thaw_error *err)
 {
 	if (s->path != THAW_SHARE_KHR)
 		return THAW_OK;
 	if (n > 8)
-		return thaw_error_set(err, THAW_ERR_INTERNAL, NULL, 0, 0, NULL, "too many shared buffers");
+		return thaw_error_set(err, THAW_ERR_INTERNAL, NULL, 0, 0, NULL,
+				      "too many shared buffers");
 	glFinish(); /* GL must be done with the buffers before CL owns them */
 	cl_mem mems[8];
 	for (int i = 0; i < n && i < 8; i++)
 		mems[i] = bufs[i]->cl;
-	cl_int rc = clEnqueueAcquireGLObjects(thaw_cl_queue(s->cl), (cl_uint)n, mems, 0, NULL, NULL);
+	cl_int rc =
+		clEnqueueAcquireGLObjects(thaw_cl_queue(s->cl), (cl_uint)n, mems, 0, NULL, NULL);
 	return thaw_cl_check(rc, "clEnqueueAcquireGLObjects", err);
 }
 
 enum thaw_status thaw_share_end_cl(struct thaw_share *s, struct thaw_shared_buffer *const *bufs,
-                                   int n, struct thaw_error *err)
+				   int n, struct thaw_error *err)
 {
 	cl_command_queue q = thaw_cl_queue(s->cl);
 	cl_int rc = CL_SUCCESS;
 	if (n > 8)
-		return thaw_error_set(err, THAW_ERR_INTERNAL, NULL, 0, 0, NULL, "too many shared buffers");
+		return thaw_error_set(err, THAW_ERR_INTERNAL, NULL, 0, 0, NULL,
+				      "too many shared buffers");
 	if (s->path == THAW_SHARE_KHR) {
 		cl_mem mems[8];
 		for (int i = 0; i < n && i < 8; i++)
@@ -207,7 +219,7 @@ enum thaw_status thaw_share_end_cl(struct thaw_share *s, struct thaw_shared_buff
 		for (int i = 0; i < n && rc == CL_SUCCESS; i++)
 			if (bufs[i]->used)
 				rc = clEnqueueReadBuffer(q, bufs[i]->cl, CL_FALSE, 0, bufs[i]->used,
-				                         bufs[i]->gl.map, 0, NULL, NULL);
+							 bufs[i]->gl.map, 0, NULL, NULL);
 	} else {
 		for (int i = 0; i < n && rc == CL_SUCCESS; i++)
 			if (bufs[i]->used)

@@ -29,8 +29,8 @@ struct thaw_share;
 struct thaw_shared_buffer {
 	struct thaw_gl_buffer gl;
 	cl_mem cl;
-	size_t capacity;   /* bytes */
-	size_t used;       /* bytes the CL side wrote this frame */
+	size_t capacity; /* bytes */
+	size_t used;	 /* bytes the CL side wrote this frame */
 };
 
 /** Decide the path for this GL/CL pair.  khr: cl was created with
@@ -38,7 +38,7 @@ struct thaw_shared_buffer {
  *  if it fails, the other paths are).  THAW_SHARE=copy|zero-copy|khr in the
  *  environment forces a path (for tests). */
 enum thaw_status thaw_share_create(struct thaw_gl *gl, struct thaw_cl *cl, int khr,
-                                   struct thaw_share **out, struct thaw_error *err);
+				   struct thaw_share **out, struct thaw_error *err);
 void thaw_share_destroy(struct thaw_share *s);
 enum thaw_share_path thaw_share_path_of(const struct thaw_share *s);
 const char *thaw_share_path_name(enum thaw_share_path p);
@@ -46,19 +46,19 @@ const char *thaw_share_path_name(enum thaw_share_path p);
 /** Context properties for a CL context that shares with gl, or NULL if the
  *  platform has no cl_khr_gl_sharing.  props must hold 8 entries. */
 const cl_context_properties *thaw_share_cl_properties(struct thaw_gl *gl, cl_platform_id platform,
-                                                      cl_context_properties props[8]);
+						      cl_context_properties props[8]);
 
 /** Make sure b holds at least size bytes (grows by 1.5x, contents lost). */
 enum thaw_status thaw_share_ensure(struct thaw_share *s, struct thaw_shared_buffer *b, size_t size,
-                                   struct thaw_error *err);
+				   struct thaw_error *err);
 void thaw_shared_buffer_release(struct thaw_shared_buffer *b);
 
 /** Before the CL stages write the buffers (acquire on the KHR path). */
 enum thaw_status thaw_share_begin_cl(struct thaw_share *s, struct thaw_shared_buffer *const *bufs,
-                                     int n, struct thaw_error *err);
+				     int n, struct thaw_error *err);
 /** After them: finish the queue and make the bytes visible to GL (release,
  *  or nothing, or the one copy). */
 enum thaw_status thaw_share_end_cl(struct thaw_share *s, struct thaw_shared_buffer *const *bufs,
-                                   int n, struct thaw_error *err);
+				   int n, struct thaw_error *err);
 
 #endif

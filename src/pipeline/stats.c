@@ -35,7 +35,7 @@ enum thaw_status thaw_stats_open(struct thaw_stats **out, const char *dir, struc
 }
 
 enum thaw_status thaw_stats_write(struct thaw_stats *s, const struct thaw_stats_frame *f,
-                                  struct thaw_error *err)
+				  struct thaw_error *err)
 {
 	json_object *o = json_object_new_object();
 	json_object_object_add(o, "frame", json_object_new_int(f->frame));
@@ -72,11 +72,12 @@ enum thaw_status thaw_stats_write(struct thaw_stats *s, const struct thaw_stats_
 	for (int k = 0; k < THAW_STAGE_COUNT; k++)
 		json_object_object_add(ms, thaw_stage_name(k), json_object_new_double(f->ms[k]));
 	json_object_object_add(o, "ms", ms);
-	int bad = fprintf(s->f, "%s\n", json_object_to_json_string_ext(o, JSON_C_TO_STRING_PLAIN)) < 0;
+	int bad = fprintf(s->f, "%s\n", json_object_to_json_string_ext(o, JSON_C_TO_STRING_PLAIN)) <
+		  0;
 	json_object_put(o);
 	if (bad)
 		return thaw_error_set(err, THAW_ERR_WRITE, s->path, 0, 0, NULL, "write failed: %s",
-		                      strerror(errno));
+				      strerror(errno));
 	return THAW_OK;
 }
 
@@ -84,10 +85,9 @@ enum thaw_status thaw_stats_close(struct thaw_stats *s, struct thaw_error *err)
 {
 	int bad = ferror(s->f);
 	bad |= fclose(s->f) != 0; /* sets buf and len */
-	enum thaw_status st =
-		bad ? thaw_error_set(err, THAW_ERR_WRITE, s->path, 0, 0, NULL, "cannot write: %s",
-		                     strerror(errno))
-		    : thaw_write_file_atomic(s->path, s->buf, s->len, err);
+	enum thaw_status st = bad ? thaw_error_set(err, THAW_ERR_WRITE, s->path, 0, 0, NULL,
+						   "cannot write: %s", strerror(errno))
+				  : thaw_write_file_atomic(s->path, s->buf, s->len, err);
 	free(s->buf);
 	free(s);
 	return st;

@@ -18,26 +18,26 @@ struct thaw_stats;
 
 struct thaw_stats_frame {
 	int frame;
-	double sim_time;        /* s */
-	uint32_t particles;     /* ice particles alive */
+	double sim_time;    /* s */
+	uint32_t particles; /* ice particles alive */
 	uint32_t triangles;
-	double heat_in_air;     /* J, cumulative */
+	double heat_in_air;	/* J, cumulative */
 	double heat_in_photons; /* J, cumulative */
 	uint32_t water_particles;
-	int sph_substeps;       /* this frame */
-	float sph_time;         /* s of water motion this frame (< frame time: slow motion) */
-	uint32_t coasted;       /* drop-calls this frame that coasted the time left */
-	double sph_ms;          /* wall ms this frame of SPH: substeps (grid build included)
-	                           and coasting; on CL, from the end of the virtual-water
-	                           passes to the end of each call */
-	uint32_t thermal_ran;   /* enum thaw_thermal_ran, cumulative */
+	int sph_substeps;     /* this frame */
+	float sph_time;	      /* s of water motion this frame (< frame time: slow motion) */
+	uint32_t coasted;     /* drop-calls this frame that coasted the time left */
+	double sph_ms;	      /* wall ms this frame of SPH: substeps (grid build included)
+				 and coasting; on CL, from the end of the virtual-water
+				 passes to the end of each call */
+	uint32_t thermal_ran; /* enum thaw_thermal_ran, cumulative */
 	int water_ran;
-	const double *ms;       /* THAW_STAGE_COUNT entries */
+	const double *ms; /* THAW_STAGE_COUNT entries */
 };
 
 enum thaw_status thaw_stats_open(struct thaw_stats **out, const char *dir, struct thaw_error *err);
 enum thaw_status thaw_stats_write(struct thaw_stats *s, const struct thaw_stats_frame *f,
-                                  struct thaw_error *err);
+				  struct thaw_error *err);
 /** Flush, close and rename into place; frees s. */
 enum thaw_status thaw_stats_close(struct thaw_stats *s, struct thaw_error *err);
 /** Drop what was written (on failure); frees s; accepts NULL. */

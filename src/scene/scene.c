@@ -30,7 +30,7 @@ static void scene_init(struct thaw_scene *s)
 }
 
 static enum thaw_status syntax_error(struct thaw_error *err, const char *name, const char *t,
-                                     size_t off, const char *msg)
+				     size_t off, const char *msg)
 {
 	int line, col;
 	scene_linecol(t, off, &line, &col);
@@ -39,7 +39,7 @@ static enum thaw_status syntax_error(struct thaw_error *err, const char *name, c
 
 /* json-c's tree of the text, or a syntax error where the text goes wrong. */
 static enum thaw_status tokenize(const char *t, size_t n, const char *name,
-                                 struct json_object **root, struct thaw_error *err)
+				 struct json_object **root, struct thaw_error *err)
 {
 	size_t off;
 	const char *why;
@@ -54,22 +54,22 @@ static enum thaw_status tokenize(const char *t, size_t n, const char *name,
 		*root = NULL;
 		scene_linecol(t, scene_skip_blank(t, n, 0), &line, &col);
 		return thaw_error_set(err, THAW_ERR_TYPE, name, line, col, NULL,
-		                      "a scene is a JSON object: { \"version\": 1, ... }");
+				      "a scene is a JSON object: { \"version\": 1, ... }");
 	}
 	return THAW_OK;
 }
 
 static enum thaw_status apply_root(const struct scene_ctx *c, struct thaw_scene *s,
-                                   struct json_object *root)
+				   struct json_object *root)
 {
 	/* The version first: a newer file's keys are not unknown, just newer. */
 	struct json_object *v;
 	if (!json_object_object_get_ex(root, "version", &v))
 		return scene_fail(c, THAW_ERR_KEY, "version", SCENE_AT_KEY,
-		                  "missing key 'version' (this thaw reads \"version\": %d)",
-		                  THAW_SCENE_VERSION);
-	enum thaw_status rc = scene_apply_one(c, SEC_ROOT, s, scene_key_find(SEC_ROOT, "version"),
-	                                      v, "");
+				  "missing key 'version' (this thaw reads \"version\": %d)",
+				  THAW_SCENE_VERSION);
+	enum thaw_status rc =
+		scene_apply_one(c, SEC_ROOT, s, scene_key_find(SEC_ROOT, "version"), v, "");
 	if (rc)
 		return rc;
 
@@ -83,19 +83,19 @@ static enum thaw_status apply_root(const struct scene_ctx *c, struct thaw_scene 
 		if (sec < 0)
 			return scene_unknown_key(c, SEC_ROOT, name, name);
 		rc = scene_apply_section(c, s, (enum scene_section)sec,
-		                         json_object_iter_peek_value(&it), name, 0);
+					 json_object_iter_peek_value(&it), name, 0);
 		if (rc)
 			return rc;
 	}
 	if (!json_object_object_get_ex(root, "ice", NULL))
 		return scene_fail(c, THAW_ERR_KEY, "ice", SCENE_AT_KEY,
-		                  "missing key 'ice' (an array of ice bodies)");
+				  "missing key 'ice' (an array of ice bodies)");
 	return scene_validate(c, s);
 }
 
 static enum thaw_status parse_text(const char *text, size_t len, const char *name,
-                                   const char *base_dir, struct thaw_scene **out,
-                                   struct thaw_error *err)
+				   const char *base_dir, struct thaw_scene **out,
+				   struct thaw_error *err)
 {
 	enum thaw_status rc;
 	struct json_object *root = NULL;
@@ -109,7 +109,7 @@ static enum thaw_status parse_text(const char *text, size_t len, const char *nam
 	}
 	if (len > SCENE_TEXT_MAX)
 		return thaw_error_set(err, THAW_ERR_RANGE, name, 0, 0, NULL,
-		                      "scene text is larger than %u MiB", SCENE_TEXT_MAX >> 20);
+				      "scene text is larger than %u MiB", SCENE_TEXT_MAX >> 20);
 	rc = tokenize(text, len, name, &root, err);
 	if (rc)
 		goto err_tokenize;
@@ -121,7 +121,8 @@ static enum thaw_status parse_text(const char *text, size_t len, const char *nam
 		scene_linecol(text, dup->key_off, &line, &col);
 		scene_linecol(text, first->key_off, &fline, &fcol);
 		rc = thaw_error_set(err, THAW_ERR_KEY, name, line, col, dup->path,
-		                    "%s: duplicate key (first given at %d:%d)", dup->path, fline, fcol);
+				    "%s: duplicate key (first given at %d:%d)", dup->path, fline,
+				    fcol);
 		goto err_scene;
 	}
 
@@ -151,13 +152,13 @@ err_tokenize:
 }
 
 enum thaw_status thaw_scene_parse(const char *text, const char *name, const char *base_dir,
-                                  struct thaw_scene **out, struct thaw_error *err)
+				  struct thaw_scene **out, struct thaw_error *err)
 {
 	if (!name)
 		name = "<string>";
 	if (!text || !out)
 		return thaw_error_set(err, THAW_ERR_USAGE, name, 0, 0, NULL,
-		                      "thaw_scene_parse: text and out must not be NULL");
+				      "thaw_scene_parse: text and out must not be NULL");
 	return parse_text(text, strlen(text), name, base_dir, out, err);
 }
 
@@ -165,13 +166,13 @@ enum thaw_status thaw_scene_load(const char *path, struct thaw_scene **out, stru
 {
 	if (!path || !out)
 		return thaw_error_set(err, THAW_ERR_USAGE, path, 0, 0, NULL,
-		                      "thaw_scene_load: path and out must not be NULL");
+				      "thaw_scene_load: path and out must not be NULL");
 	*out = NULL;
 	size_t len;
 	char *text = thaw_read_file(path, &len);
 	if (!text)
 		return thaw_error_set(err, THAW_ERR_IO, path, 0, 0, NULL, "cannot read scene: %s",
-		                      strerror(errno));
+				      strerror(errno));
 	/* Models are named relative to the scene file's folder. */
 	char dir[1024];
 	snprintf(dir, sizeof(dir), "%s", path);
@@ -189,9 +190,9 @@ enum thaw_status thaw_scene_default(struct thaw_scene **out, struct thaw_error *
 {
 	if (!out)
 		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
-		                      "thaw_scene_default: out must not be NULL");
+				      "thaw_scene_default: out must not be NULL");
 	return parse_text(thaw_scene_default_json, strlen(thaw_scene_default_json), "<default>",
-	                  NULL, out, err);
+			  NULL, out, err);
 }
 
 void thaw_scene_free(struct thaw_scene *s)
@@ -208,7 +209,7 @@ static void print_key(FILE *f, const struct scene_key *k, const void *base, cons
 	if (k->flags & KF_KELVIN) {
 		double t = *(const float *)((const char *)base + k->offset);
 		fprintf(f, "%s K = %g °C (default %s K = %g °C)\n", val, t - THAW_KELVIN_0C, def,
-		        k->def[0] - THAW_KELVIN_0C);
+			k->def[0] - THAW_KELVIN_0C);
 	} else {
 		fprintf(f, "%s%s%s (default %s)\n", val, *k->unit ? " " : "", k->unit, def);
 	}
@@ -232,15 +233,15 @@ static void print_struct(FILE *f, enum scene_section sec, const void *base, cons
 static double source_power(const struct thaw_scene_source *src)
 {
 	double area = src->shape == THAW_SOURCE_SPHERE
-	                      ? 4.0 * SCENE_PI * (double)src->radius * src->radius
-	                      : (double)src->size[0] * src->size[1];
+			      ? 4.0 * SCENE_PI * (double)src->radius * src->radius
+			      : (double)src->size[0] * src->size[1];
 	return src->emissivity * THAW_STEFAN_BOLTZMANN * pow(src->temperature, 4) * area;
 }
 
 void thaw_scene_print(const struct thaw_scene *s, FILE *f)
 {
 	fprintf(f, "# scene %s (format v%d); SI units; temperatures in K and °C\n", s->path,
-	        s->version);
+		s->version);
 	for (int sec = SEC_ROOT; sec < SEC_COUNT; sec++) {
 		const struct scene_section_info *si = &scene_sections[sec];
 		if (!si->is_array) {
@@ -259,13 +260,15 @@ void thaw_scene_print(const struct thaw_scene *s, FILE *f)
 			if (sec == SEC_SOURCES) {
 				const struct thaw_scene_source *src = base;
 				double w = source_power(src);
-				fprintf(f, "# %s radiates %.4g W (Eq. 3.5), %.4g J per photon per step\n",
-				        prefix, w, w * s->simulation.dt / src->photons);
+				fprintf(f,
+					"# %s radiates %.4g W (Eq. 3.5), %.4g J per photon per "
+					"step\n",
+					prefix, w, w * s->simulation.dt / src->photons);
 			}
 		}
 	}
 	const struct thaw_scene_simulation *sim = &s->simulation;
 	double t = (double)sim->frames * sim->steps_per_frame * sim->dt;
 	fprintf(f, "# simulated time: %d frames x %d steps x %g s = %g s (%.3g min)\n", sim->frames,
-	        sim->steps_per_frame, sim->dt, t, t / 60);
+		sim->steps_per_frame, sim->dt, t, t / 60);
 }

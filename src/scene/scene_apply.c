@@ -13,7 +13,7 @@
 #include <sys/stat.h>
 
 enum thaw_status scene_fail(const struct scene_ctx *c, enum thaw_status code, const char *path,
-                            enum scene_at at, const char *fmt, ...)
+			    enum scene_at at, const char *fmt, ...)
 {
 	char msg[600];
 	va_list ap;
@@ -38,7 +38,7 @@ enum thaw_status scene_fail(const struct scene_ctx *c, enum thaw_status code, co
 				*p = '\0';
 		}
 		size_t off = l ? (at == SCENE_AT_KEY ? l->key_off : l->val_off)
-		               : scene_skip_blank(c->text, strlen(c->text), 0);
+			       : scene_skip_blank(c->text, strlen(c->text), 0);
 		scene_linecol(c->text, off, &line, &col);
 	}
 	/* With a line, thaw_error_format prints "file:line:col: message" and
@@ -72,45 +72,47 @@ static const char *type_name(struct json_object *v)
 }
 
 static enum thaw_status get_number(const struct scene_ctx *c, const struct scene_key *k,
-                                   struct json_object *v, const char *path, double *out)
+				   struct json_object *v, const char *path, double *out)
 {
 	int integral = k->type == KT_INT || k->type == KT_UINT;
 	enum json_type t = json_object_get_type(v);
 	if (t != json_type_int && t != json_type_double)
 		return scene_fail(c, THAW_ERR_TYPE, path, SCENE_AT_VALUE, "expected %s, got %s",
-		                  integral ? "an integer" : "a number", type_name(v));
+				  integral ? "an integer" : "a number", type_name(v));
 	double x = json_object_get_double(v);
 	if (!isfinite(x))
-		return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE, "must be a finite number");
+		return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE,
+				  "must be a finite number");
 	if (integral && x != floor(x))
 		return scene_fail(c, THAW_ERR_TYPE, path, SCENE_AT_VALUE,
-		                  "expected an integer, got %.10g", x);
+				  "expected an integer, got %.10g", x);
 	if (k->sec == SEC_ROOT && !strcmp(k->name, "version") && x != THAW_SCENE_VERSION)
-		return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE,
-		                  "unsupported scene format version %.10g (this thaw reads version %d)",
-		                  x, THAW_SCENE_VERSION);
+		return scene_fail(
+			c, THAW_ERR_RANGE, path, SCENE_AT_VALUE,
+			"unsupported scene format version %.10g (this thaw reads version %d)", x,
+			THAW_SCENE_VERSION);
 	/* A °C row's bounds are its K row's less 273.15, rounded: the
 	 * documented bound itself may fall a few ulps outside them. */
 	double slack = k->type == KT_CELSIUS ? CELSIUS_SLACK : 0.0;
 	if (x < k->min - slack || x > k->max + slack)
 		return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE,
-		                  "must be in [%.10g, %.10g]%s%s, got %.10g", k->min, k->max,
-		                  *k->unit ? " " : "", k->unit, x);
+				  "must be in [%.10g, %.10g]%s%s, got %.10g", k->min, k->max,
+				  *k->unit ? " " : "", k->unit, x);
 	*out = x;
 	return THAW_OK;
 }
 
 static enum thaw_status get_vector(const struct scene_ctx *c, const struct scene_key *k,
-                                   struct json_object *v, const char *path, float *out)
+				   struct json_object *v, const char *path, float *out)
 {
 	int n = k->type == KT_VEC2 ? 2 : 3;
 	if (!json_object_is_type(v, json_type_array))
 		return scene_fail(c, THAW_ERR_TYPE, path, SCENE_AT_VALUE,
-		                  "expected an array of %d numbers, got %s", n, type_name(v));
+				  "expected an array of %d numbers, got %s", n, type_name(v));
 	if ((int)json_object_array_length(v) != n)
 		return scene_fail(c, THAW_ERR_TYPE, path, SCENE_AT_VALUE,
-		                  "expected an array of %d numbers, got %zu", n,
-		                  json_object_array_length(v));
+				  "expected an array of %d numbers, got %zu", n,
+				  json_object_array_length(v));
 	float tmp[3];
 	for (int i = 0; i < n; i++) {
 		char p[SCENE_PATH_MAX];
@@ -128,29 +130,29 @@ static enum thaw_status get_vector(const struct scene_ctx *c, const struct scene
 }
 
 static enum thaw_status get_string(const struct scene_ctx *c, const struct scene_key *k,
-                                   struct json_object *v, const char *path, const char **out)
+				   struct json_object *v, const char *path, const char **out)
 {
 	if (!json_object_is_type(v, json_type_string))
-		return scene_fail(c, THAW_ERR_TYPE, path, SCENE_AT_VALUE, "expected a string, got %s",
-		                  type_name(v));
+		return scene_fail(c, THAW_ERR_TYPE, path, SCENE_AT_VALUE,
+				  "expected a string, got %s", type_name(v));
 	const char *str = json_object_get_string(v);
 	size_t len = (size_t)json_object_get_string_len(v);
 	if (strlen(str) != len)
 		return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE, "must not contain NUL");
 	if (len >= k->size)
 		return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE,
-		                  "must be at most %zu bytes, got %zu", k->size - 1, len);
+				  "must be at most %zu bytes, got %zu", k->size - 1, len);
 	if ((k->flags & KF_NONEMPTY || k->type == KT_PATH) && !len)
 		return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE, "must not be empty");
 	if ((k->flags & KF_NOSLASH) && strchr(str, '/'))
 		return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE,
-		                  "must be a file name part, without '/'");
+				  "must be a file name part, without '/'");
 	*out = str;
 	return THAW_OK;
 }
 
 static enum thaw_status get_path(const struct scene_ctx *c, const struct scene_key *k,
-                                 struct json_object *v, const char *path, char *out)
+				 struct json_object *v, const char *path, char *out)
 {
 	const char *rel;
 	enum thaw_status rc = get_string(c, k, v, path, &rel);
@@ -164,11 +166,11 @@ static enum thaw_status get_path(const struct scene_ctx *c, const struct scene_k
 		n = snprintf(full, sizeof(full), "%s/%s", c->base_dir, rel);
 	if (n < 0 || (size_t)n >= k->size || (size_t)n >= sizeof(full))
 		return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE,
-		                  "resolved path is longer than %zu bytes", k->size - 1);
+				  "resolved path is longer than %zu bytes", k->size - 1);
 	struct stat st;
 	if (stat(full, &st))
-		return scene_fail(c, THAW_ERR_IO, path, SCENE_AT_VALUE, "cannot open '%s': %s", full,
-		                  strerror(errno));
+		return scene_fail(c, THAW_ERR_IO, path, SCENE_AT_VALUE, "cannot open '%s': %s",
+				  full, strerror(errno));
 	if (!S_ISREG(st.st_mode))
 		return scene_fail(c, THAW_ERR_IO, path, SCENE_AT_VALUE, "'%s' is not a file", full);
 	memcpy(out, full, (size_t)n + 1);
@@ -176,11 +178,11 @@ static enum thaw_status get_path(const struct scene_ctx *c, const struct scene_k
 }
 
 static enum thaw_status get_enum(const struct scene_ctx *c, const struct scene_key *k,
-                                 struct json_object *v, const char *path, int *out)
+				 struct json_object *v, const char *path, int *out)
 {
 	if (!json_object_is_type(v, json_type_string))
-		return scene_fail(c, THAW_ERR_TYPE, path, SCENE_AT_VALUE, "expected a string, got %s",
-		                  type_name(v));
+		return scene_fail(c, THAW_ERR_TYPE, path, SCENE_AT_VALUE,
+				  "expected a string, got %s", type_name(v));
 	const char *str = json_object_get_string(v);
 	char list[256] = "";
 	for (int i = 0; k->names[i]; i++) {
@@ -191,12 +193,12 @@ static enum thaw_status get_enum(const struct scene_ctx *c, const struct scene_k
 		size_t l = strlen(list);
 		snprintf(list + l, sizeof(list) - l, "%s\"%s\"", i ? ", " : "", k->names[i]);
 	}
-	return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE, "must be one of %s, got \"%.64s\"",
-	                  list, str);
+	return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE,
+			  "must be one of %s, got \"%.64s\"", list, str);
 }
 
 static enum thaw_status apply_value(const struct scene_ctx *c, const struct scene_key *k,
-                                    void *base, struct json_object *v, const char *path)
+				    void *base, struct json_object *v, const char *path)
 {
 	char *p = (char *)base + k->offset;
 	double x;
@@ -221,7 +223,7 @@ static enum thaw_status apply_value(const struct scene_ctx *c, const struct scen
 	case KT_BOOL:
 		if (!json_object_is_type(v, json_type_boolean))
 			return scene_fail(c, THAW_ERR_TYPE, path, SCENE_AT_VALUE,
-			                  "expected true or false, got %s", type_name(v));
+					  "expected true or false, got %s", type_name(v));
 		*(int *)p = json_object_get_boolean(v) ? 1 : 0;
 		return THAW_OK;
 	case KT_STRING:
@@ -249,8 +251,8 @@ static void key_path(char *buf, const char *obj_path, const char *name)
  * shape-specific keys need that shape, a value and its °C spelling
  * exclude each other. */
 static enum thaw_status check_object(const struct scene_ctx *c, enum scene_section sec, void *base,
-                                     const unsigned char *given, int old_shape,
-                                     const char *obj_path)
+				     const unsigned char *given, int old_shape,
+				     const char *obj_path)
 {
 	char p[SCENE_PATH_MAX];
 	long so = scene_section_shape_offset(sec);
@@ -262,9 +264,10 @@ static enum thaw_status check_object(const struct scene_ctx *c, enum scene_secti
 			*shape = THAW_SHAPE_MODEL;
 		if (given[km - scene_keys] && *shape != THAW_SHAPE_MODEL) {
 			key_path(p, obj_path, "shape");
-			return scene_fail(c, THAW_ERR_KEY, p, SCENE_AT_KEY,
-			                  "shape \"%s\" conflicts with 'model' (a model is shape \"model\")",
-			                  ks->names[*shape]);
+			return scene_fail(
+				c, THAW_ERR_KEY, p, SCENE_AT_KEY,
+				"shape \"%s\" conflicts with 'model' (a model is shape \"model\")",
+				ks->names[*shape]);
 		}
 	}
 	for (int i = 0; i < scene_key_count; i++) {
@@ -285,16 +288,17 @@ static enum thaw_status check_object(const struct scene_ctx *c, enum scene_secti
 			while (!(k->shapes & (1u << want)))
 				want++;
 			return scene_fail(c, THAW_ERR_KEY, p, SCENE_AT_KEY,
-			                  "'%s' applies only to shape \"%s\", not \"%s\"", k->name,
-			                  names[want], names[*shape]);
+					  "'%s' applies only to shape \"%s\", not \"%s\"", k->name,
+					  names[want], names[*shape]);
 		}
 		if ((k->flags & KF_ALIAS) && given[i - 1])
 			return scene_fail(c, THAW_ERR_KEY, p, SCENE_AT_KEY,
-			                  "give either '%s' or '%s', not both", scene_keys[i - 1].name,
-			                  k->name);
+					  "give either '%s' or '%s', not both",
+					  scene_keys[i - 1].name, k->name);
 		if (k->flags & KF_UNIT) {
 			float *v = (float *)((char *)base + k->offset);
-			double len = sqrt((double)v[0] * v[0] + (double)v[1] * v[1] + (double)v[2] * v[2]);
+			double len = sqrt((double)v[0] * v[0] + (double)v[1] * v[1] +
+					  (double)v[2] * v[2]);
 			for (int j = 0; j < 3; j++)
 				v[j] = (float)(v[j] / len);
 		}
@@ -303,8 +307,9 @@ static enum thaw_status check_object(const struct scene_ctx *c, enum scene_secti
 		struct thaw_scene_ice *ice = base;
 		if (ice->shape == THAW_SHAPE_MODEL && !ice->model[0]) {
 			key_path(p, obj_path, "model");
-			return scene_fail(c, THAW_ERR_KEY, p, SCENE_AT_KEY,
-			                  "missing key 'model' (the mesh file) for shape \"model\"");
+			return scene_fail(
+				c, THAW_ERR_KEY, p, SCENE_AT_KEY,
+				"missing key 'model' (the mesh file) for shape \"model\"");
 		}
 		if (ice->shape == THAW_SHAPE_SPHERE)
 			ice->size[1] = ice->size[2] = ice->size[0];
@@ -313,33 +318,34 @@ static enum thaw_status check_object(const struct scene_ctx *c, enum scene_secti
 }
 
 enum thaw_status scene_unknown_key(const struct scene_ctx *c, enum scene_section sec,
-                                   const char *name, const char *path)
+				   const char *name, const char *path)
 {
 	const char *hint = scene_key_nearest(sec, name);
 	if (hint)
 		return scene_fail(c, THAW_ERR_KEY, path, SCENE_AT_KEY,
-		                  "unknown key '%.64s'; did you mean '%s'?", name, hint);
+				  "unknown key '%.64s'; did you mean '%s'?", name, hint);
 	char list[400] = "";
 	for (int i = 0; i < scene_key_count; i++) {
 		size_t l = strlen(list);
 		if (scene_keys[i].sec == sec)
-			snprintf(list + l, sizeof(list) - l, "%s%s", l ? ", " : "", scene_keys[i].name);
+			snprintf(list + l, sizeof(list) - l, "%s%s", l ? ", " : "",
+				 scene_keys[i].name);
 	}
 	for (int i = SEC_ROOT + 1; sec == SEC_ROOT && i < SEC_COUNT; i++) {
 		size_t l = strlen(list);
 		snprintf(list + l, sizeof(list) - l, ", %s", scene_sections[i].name);
 	}
 	return scene_fail(c, THAW_ERR_KEY, path, SCENE_AT_KEY, "unknown key '%.64s' (valid: %s)",
-	                  name, list);
+			  name, list);
 }
 
 enum thaw_status scene_apply_object(const struct scene_ctx *c, enum scene_section sec, void *base,
-                                    struct json_object *obj, const char *path, int fill_defaults)
+				    struct json_object *obj, const char *path, int fill_defaults)
 {
 	unsigned char given[SCENE_MAX_KEYS] = {0};
 	if (!json_object_is_type(obj, json_type_object))
-		return scene_fail(c, THAW_ERR_TYPE, path, SCENE_AT_VALUE, "expected an object, got %s",
-		                  type_name(obj));
+		return scene_fail(c, THAW_ERR_TYPE, path, SCENE_AT_VALUE,
+				  "expected an object, got %s", type_name(obj));
 	if (fill_defaults)
 		scene_section_defaults(sec, base);
 	long so = scene_section_shape_offset(sec);
@@ -363,8 +369,8 @@ enum thaw_status scene_apply_object(const struct scene_ctx *c, enum scene_sectio
 }
 
 enum thaw_status scene_apply_one(const struct scene_ctx *c, enum scene_section sec, void *base,
-                                 const struct scene_key *k, struct json_object *val,
-                                 const char *obj_path)
+				 const struct scene_key *k, struct json_object *val,
+				 const char *obj_path)
 {
 	unsigned char given[SCENE_MAX_KEYS] = {0};
 	char p[SCENE_PATH_MAX];
@@ -385,26 +391,26 @@ void *scene_section_base(struct thaw_scene *s, enum scene_section sec, int i)
 }
 
 enum thaw_status scene_apply_section(const struct scene_ctx *c, struct thaw_scene *s,
-                                     enum scene_section sec, struct json_object *val,
-                                     const char *path, int merge)
+				     enum scene_section sec, struct json_object *val,
+				     const char *path, int merge)
 {
 	const struct scene_section_info *si = &scene_sections[sec];
 	if (!si->is_array)
 		return scene_apply_object(c, sec, scene_section_base(s, sec, 0), val, path, !merge);
 	if (!json_object_is_type(val, json_type_array))
 		return scene_fail(c, THAW_ERR_TYPE, path, SCENE_AT_VALUE,
-		                  "expected an array of objects, got %s", type_name(val));
+				  "expected an array of objects, got %s", type_name(val));
 	size_t n = json_object_array_length(val);
 	if (n > (size_t)si->max_count)
 		return scene_fail(c, THAW_ERR_RANGE, path, SCENE_AT_VALUE,
-		                  "at most %d entries, got %zu", si->max_count, n);
+				  "at most %d entries, got %zu", si->max_count, n);
 	int *count = (int *)((char *)s + si->count_offset);
 	*count = 0;
 	for (size_t i = 0; i < n; i++) {
 		char p[SCENE_PATH_MAX];
 		snprintf(p, sizeof(p), "%s[%zu]", path, i);
 		enum thaw_status rc = scene_apply_object(c, sec, scene_section_base(s, sec, (int)i),
-		                                         json_object_array_get_idx(val, i), p, 1);
+							 json_object_array_get_idx(val, i), p, 1);
 		if (rc)
 			return rc;
 		*count = (int)i + 1;
@@ -421,7 +427,7 @@ enum thaw_status scene_validate(const struct scene_ctx *c, struct thaw_scene *s)
 {
 	if (s->ice_count < 1)
 		return scene_fail(c, THAW_ERR_RANGE, "ice", SCENE_AT_VALUE,
-		                  "a scene needs at least one ice body");
+				  "a scene needs at least one ice body");
 	const struct thaw_scene_camera *cam = &s->camera;
 	float d[3];
 	for (int i = 0; i < 3; i++)
@@ -429,11 +435,11 @@ enum thaw_status scene_validate(const struct scene_ctx *c, struct thaw_scene *s)
 	double dd = dot3(d, d);
 	if (dd < 1e-12)
 		return scene_fail(c, THAW_ERR_RANGE, "camera.look_at", SCENE_AT_VALUE,
-		                  "must differ from camera.position");
+				  "must differ from camera.position");
 	/* up is unit length here; |d x up|^2 = |d|^2 - (d.up)^2. */
 	double du = dot3(d, cam->up);
 	if (dd - du * du < 1e-6 * dd)
 		return scene_fail(c, THAW_ERR_RANGE, "camera.up", SCENE_AT_VALUE,
-		                  "must not be parallel to the view direction");
+				  "must not be parallel to the view direction");
 	return THAW_OK;
 }

@@ -21,49 +21,59 @@
 #include "thaw/voxel.h"
 #include "thaw/water.h"
 
-#define AT(type, field) .offset = offsetof(struct type, field), .size = sizeof(((struct type *)0)->field)
-#define D(...) .def = {__VA_ARGS__}
+#define AT(type, field)                                                                            \
+	.offset = offsetof(struct type, field), .size = sizeof(((struct type *)0)->field)
+#define D(...)	      .def = {__VA_ARGS__}
 #define RANGE(lo, hi) .min = (lo), .max = (hi)
-#define ONLY(shape) .shapes = 1u << (shape)
+#define ONLY(shape)   .shapes = 1u << (shape)
 
 /* 0 °C in K, for the °C spellings' defaults and ranges. */
 #define C0 THAW_KELVIN_0C
 
 /* Names in the order of the enums they become. */
 static const char *const ice_shapes[] = {
-	[THAW_SHAPE_MODEL] = "model", [THAW_SHAPE_BOX] = "box", [THAW_SHAPE_SPHERE] = "sphere",
+	[THAW_SHAPE_MODEL] = "model",
+	[THAW_SHAPE_BOX] = "box",
+	[THAW_SHAPE_SPHERE] = "sphere",
 	[THAW_SHAPE_SPHERE + 1] = NULL,
 };
 static const char *const source_shapes[] = {
-	[THAW_SOURCE_RECTANGLE] = "rectangle", [THAW_SOURCE_SPHERE] = "sphere",
+	[THAW_SOURCE_RECTANGLE] = "rectangle",
+	[THAW_SOURCE_SPHERE] = "sphere",
 	[THAW_SOURCE_SPHERE + 1] = NULL,
 };
 static const char *const conduction_models[] = {
-	[THAW_CONDUCTION_SPH] = "sph", [THAW_CONDUCTION_THESIS] = "thesis",
-	[THAW_CONDUCTION_NONE] = "none", [THAW_CONDUCTION_NONE + 1] = NULL,
+	[THAW_CONDUCTION_SPH] = "sph",
+	[THAW_CONDUCTION_THESIS] = "thesis",
+	[THAW_CONDUCTION_NONE] = "none",
+	[THAW_CONDUCTION_NONE + 1] = NULL,
 };
 static const char *const substep_policies[] = {
-	[THAW_SUBSTEP_AUTO] = "auto", [THAW_SUBSTEP_REFUSE] = "refuse",
+	[THAW_SUBSTEP_AUTO] = "auto",
+	[THAW_SUBSTEP_REFUSE] = "refuse",
 	[THAW_SUBSTEP_REFUSE + 1] = NULL,
 };
 
 const struct scene_section_info scene_sections[SEC_COUNT] = {
 	[SEC_ROOT] = {"", 0, 0, 0, 0, 0, "the scene"},
 	[SEC_ICE] = {"ice", 1, offsetof(struct thaw_scene, ice), sizeof(struct thaw_scene_ice),
-	             offsetof(struct thaw_scene, ice_count), THAW_SCENE_MAX_ICE, "ice bodies"},
+		     offsetof(struct thaw_scene, ice_count), THAW_SCENE_MAX_ICE, "ice bodies"},
 	[SEC_FLOOR] = {"floor", 0, offsetof(struct thaw_scene, floor), 0, 0, 0, "the floor plane"},
 	[SEC_AIR] = {"air", 0, offsetof(struct thaw_scene, air), 0, 0, 0, "the surrounding air"},
 	[SEC_SOURCES] = {"sources", 1, offsetof(struct thaw_scene, sources),
-	                 sizeof(struct thaw_scene_source), offsetof(struct thaw_scene, source_count),
-	                 THAW_SCENE_MAX_SOURCES, "heat sources"},
+			 sizeof(struct thaw_scene_source),
+			 offsetof(struct thaw_scene, source_count), THAW_SCENE_MAX_SOURCES,
+			 "heat sources"},
 	[SEC_CAMERA] = {"camera", 0, offsetof(struct thaw_scene, camera), 0, 0, 0, "the camera"},
 	[SEC_LIGHTS] = {"lights", 1, offsetof(struct thaw_scene, lights),
-	                sizeof(struct thaw_scene_light), offsetof(struct thaw_scene, light_count),
-	                THAW_SCENE_MAX_LIGHTS, "point lights"},
-	[SEC_RENDER] = {"render", 0, offsetof(struct thaw_scene, render), 0, 0, 0, "the ray tracer"},
+			sizeof(struct thaw_scene_light), offsetof(struct thaw_scene, light_count),
+			THAW_SCENE_MAX_LIGHTS, "point lights"},
+	[SEC_RENDER] = {"render", 0, offsetof(struct thaw_scene, render), 0, 0, 0,
+			"the ray tracer"},
 	[SEC_SIMULATION] = {"simulation", 0, offsetof(struct thaw_scene, simulation), 0, 0, 0,
-	                    "time stepping"},
-	[SEC_THERMAL] = {"thermal", 0, offsetof(struct thaw_scene, thermal), 0, 0, 0, "heat transfer"},
+			    "time stepping"},
+	[SEC_THERMAL] = {"thermal", 0, offsetof(struct thaw_scene, thermal), 0, 0, 0,
+			 "heat transfer"},
 	[SEC_WATER] = {"water", 0, offsetof(struct thaw_scene, water), 0, 0, 0, "meltwater"},
 	[SEC_OUTPUT] = {"output", 0, offsetof(struct thaw_scene, output), 0, 0, 0, "files written"},
 };
@@ -94,8 +104,8 @@ const struct scene_key scene_keys[] = {
 	{SEC_ICE, "temperature", KT_FLOAT, "K", D(THAW_VOXEL_TEMPERATURE), NULL, RANGE(100, C0),
 	 AT(thaw_scene_ice, temperature), .flags = KF_KELVIN, .help = "initial temperature"},
 	{SEC_ICE, "temperature_c", KT_CELSIUS, "°C", D(THAW_VOXEL_TEMPERATURE - C0), NULL,
-	 RANGE(100 - C0, 0),
-	 AT(thaw_scene_ice, temperature), .flags = KF_ALIAS, .help = "the same, in °C"},
+	 RANGE(100 - C0, 0), AT(thaw_scene_ice, temperature), .flags = KF_ALIAS,
+	 .help = "the same, in °C"},
 	{SEC_ICE, "resolution", KT_INT, "voxels", D(THAW_VOXEL_RESOLUTION), NULL, RANGE(2, 512),
 	 AT(thaw_scene_ice, resolution), .help = "voxels along the longest bounding-box side"},
 
@@ -130,8 +140,9 @@ const struct scene_key scene_keys[] = {
 	 AT(thaw_scene_source, radius), ONLY(THAW_SOURCE_SPHERE), .help = "r of Eq. 3.6"},
 	{SEC_SOURCES, "temperature", KT_FLOAT, "K", D(1200), NULL, RANGE(1, 1e4),
 	 AT(thaw_scene_source, temperature), .flags = KF_KELVIN, .help = "T_s of Eq. 3.5"},
-	{SEC_SOURCES, "temperature_c", KT_CELSIUS, "°C", D(1200 - C0), NULL, RANGE(1 - C0, 1e4 - C0),
-	 AT(thaw_scene_source, temperature), .flags = KF_ALIAS, .help = "the same, in °C"},
+	{SEC_SOURCES, "temperature_c", KT_CELSIUS, "°C", D(1200 - C0), NULL,
+	 RANGE(1 - C0, 1e4 - C0), AT(thaw_scene_source, temperature), .flags = KF_ALIAS,
+	 .help = "the same, in °C"},
 	{SEC_SOURCES, "emissivity", KT_FLOAT, "", D(0.9), NULL, RANGE(0, 1),
 	 AT(thaw_scene_source, emissivity), .help = "epsilon of Eq. 3.5"},
 	{SEC_SOURCES, "photons", KT_INT, "", D(16384), NULL, RANGE(1, 1e8),
@@ -145,8 +156,8 @@ const struct scene_key scene_keys[] = {
 	 AT(thaw_scene_camera, up), .flags = KF_NONZERO | KF_UNIT,
 	 .help = "up direction (normalised on load)"},
 	{SEC_CAMERA, "fov_deg", KT_FLOAT, "deg", D(35), NULL,
-	 RANGE(THAW_TRACE_FOV_MIN, THAW_TRACE_FOV_MAX),
-	 AT(thaw_scene_camera, fov_deg), .help = "vertical field of view"},
+	 RANGE(THAW_TRACE_FOV_MIN, THAW_TRACE_FOV_MAX), AT(thaw_scene_camera, fov_deg),
+	 .help = "vertical field of view"},
 
 	{SEC_LIGHTS, "position", KT_VEC3, "m", D(-0.1, 0.25, 0.2), NULL, RANGE(-1e3, 1e3),
 	 AT(thaw_scene_light, position), .help = "point light position"},
@@ -162,11 +173,11 @@ const struct scene_key scene_keys[] = {
 	{SEC_RENDER, "max_depth", KT_INT, "", D(4), NULL, RANGE(0, THAW_TRACE_MAX_DEPTH),
 	 AT(thaw_scene_render, max_depth), .help = "reflection/refraction bounces"},
 	{SEC_RENDER, "ior_ice", KT_FLOAT, "", D(1.31), NULL,
-	 RANGE(THAW_TRACE_IOR_MIN, THAW_TRACE_IOR_MAX),
-	 AT(thaw_scene_render, ior_ice), .help = "refractive index C_t of Eq. 4.9"},
+	 RANGE(THAW_TRACE_IOR_MIN, THAW_TRACE_IOR_MAX), AT(thaw_scene_render, ior_ice),
+	 .help = "refractive index C_t of Eq. 4.9"},
 	{SEC_RENDER, "ior_water", KT_FLOAT, "", D(1.33), NULL,
-	 RANGE(THAW_TRACE_IOR_MIN, THAW_TRACE_IOR_MAX),
-	 AT(thaw_scene_render, ior_water), .help = "refractive index of the water particles"},
+	 RANGE(THAW_TRACE_IOR_MIN, THAW_TRACE_IOR_MAX), AT(thaw_scene_render, ior_water),
+	 .help = "refractive index of the water particles"},
 	{SEC_RENDER, "sky_top", KT_VEC3, "", D(0.35, 0.5, 0.8), NULL, RANGE(0, 1e3),
 	 AT(thaw_scene_render, sky_top), .help = "sky colour at the zenith, linear RGB"},
 	{SEC_RENDER, "sky_bottom", KT_VEC3, "", D(0.9, 0.9, 0.95), NULL, RANGE(0, 1e3),
@@ -189,36 +200,40 @@ const struct scene_key scene_keys[] = {
 
 	{SEC_THERMAL, "conduction", KT_ENUM, "", D(0), "sph", RANGE(0, 0),
 	 AT(thaw_scene_thermal, conduction), .names = conduction_models,
-	 .help = "particle conduction: sph (consistent, default), thesis (Eq. 3.1 as printed), none"},
+	 .help = "particle conduction: sph (consistent, default), thesis (Eq. 3.1 as printed), "
+		 "none"},
 	{SEC_THERMAL, "ice_conductivity", KT_FLOAT, "W/(m K)", D(THAW_ICE_CONDUCTIVITY), NULL,
-	 RANGE(1e-3, THAW_CONDUCTIVITY_MAX),
-	 AT(thaw_scene_thermal, ice_conductivity), .help = "thermal conductivity of ice"},
+	 RANGE(1e-3, THAW_CONDUCTIVITY_MAX), AT(thaw_scene_thermal, ice_conductivity),
+	 .help = "thermal conductivity of ice"},
 	{SEC_THERMAL, "water_conductivity", KT_FLOAT, "W/(m K)", D(THAW_WATER_CONDUCTIVITY), NULL,
-	 RANGE(1e-3, THAW_CONDUCTIVITY_MAX),
-	 AT(thaw_scene_thermal, water_conductivity), .help = "of water (a melting particle blends by E_ratio)"},
-	{SEC_THERMAL, "water_heat_capacity", KT_FLOAT, "J/(kg K)", D(THAW_WATER_HEAT_CAPACITY), NULL,
-	 RANGE(1, THAW_WATER_HEAT_CAPACITY_MAX),
-	 AT(thaw_scene_thermal, water_heat_capacity), .help = "of water (C_d of the thesis model)"},
+	 RANGE(1e-3, THAW_CONDUCTIVITY_MAX), AT(thaw_scene_thermal, water_conductivity),
+	 .help = "of water (a melting particle blends by E_ratio)"},
+	{SEC_THERMAL, "water_heat_capacity", KT_FLOAT, "J/(kg K)", D(THAW_WATER_HEAT_CAPACITY),
+	 NULL, RANGE(1, THAW_WATER_HEAT_CAPACITY_MAX), AT(thaw_scene_thermal, water_heat_capacity),
+	 .help = "of water (C_d of the thesis model)"},
 	{SEC_THERMAL, "substep", KT_ENUM, "", D(0), "auto", RANGE(0, 0),
 	 AT(thaw_scene_thermal, substep), .names = substep_policies,
 	 .help = "past the explicit stability limit: auto (substep) or refuse"},
 	{SEC_THERMAL, "stability_fraction", KT_FLOAT, "", D(THAW_STABILITY_FRACTION), NULL,
-	 RANGE(0.01, 1),
-	 AT(thaw_scene_thermal, stability_fraction), .help = "substeps are at most this share of the limit"},
+	 RANGE(0.01, 1), AT(thaw_scene_thermal, stability_fraction),
+	 .help = "substeps are at most this share of the limit"},
 
 	{SEC_WATER, "enabled", KT_BOOL, "", D(1), NULL, RANGE(0, 1), AT(thaw_scene_water, enabled),
 	 .help = "move melt water over the ice and as SPH particles (3.4-3.5)"},
 	{SEC_WATER, "flow_speed", KT_FLOAT, "m/s", D(THAW_WATER_FLOW_SPEED), NULL, RANGE(1e-4, 10),
 	 AT(thaw_scene_water, flow_speed), .help = "speed of virtual water over the ice (3.4.1)"},
 	{SEC_WATER, "launch_speed", KT_FLOAT, "m/s", D(THAW_WATER_LAUNCH_SPEED), NULL, RANGE(0, 10),
-	 AT(thaw_scene_water, launch_speed), .help = "initial speed of a new water particle (3.4.2)"},
+	 AT(thaw_scene_water, launch_speed),
+	 .help = "initial speed of a new water particle (3.4.2)"},
 	{SEC_WATER, "viscosity", KT_FLOAT, "m^2/s", D(THAW_WATER_VISCOSITY), NULL, RANGE(0, 1),
 	 AT(thaw_scene_water, viscosity),
 	 .help = "kinematic viscosity (water at 0 °C: 1.79e-6); 0: none"},
 	{SEC_WATER, "tension", KT_BOOL, "", D(1), NULL, RANGE(0, 1), AT(thaw_scene_water, tension),
 	 .help = "interfacial tension water-water and water-ice (Eq. 3.14)"},
 	{SEC_WATER, "max_substeps", KT_INT, "", D(THAW_WATER_FRAME_SUBSTEPS), NULL, RANGE(1, 1e7),
-	 AT(thaw_scene_water, max_substeps), .help = "SPH substeps per frame: each step gets max_substeps / steps_per_frame, rounded down, at least 1; beyond, slow motion"},
+	 AT(thaw_scene_water, max_substeps),
+	 .help = "SPH substeps per frame: each step gets max_substeps / steps_per_frame, rounded "
+		 "down, at least 1; beyond, slow motion"},
 
 	{SEC_OUTPUT, "dir", KT_STRING, "", D(0), "out", RANGE(0, 0), AT(thaw_scene_output, dir),
 	 .flags = KF_NONEMPTY, .help = "output folder, relative to the current directory"},
@@ -232,7 +247,8 @@ const struct scene_key scene_keys[] = {
 };
 
 const int scene_key_count = (int)(sizeof(scene_keys) / sizeof(scene_keys[0]));
-_Static_assert(sizeof(scene_keys) / sizeof(scene_keys[0]) <= SCENE_MAX_KEYS, "raise SCENE_MAX_KEYS");
+_Static_assert(sizeof(scene_keys) / sizeof(scene_keys[0]) <= SCENE_MAX_KEYS,
+	       "raise SCENE_MAX_KEYS");
 
 const struct scene_key *scene_key_find(enum scene_section sec, const char *name)
 {
@@ -331,7 +347,8 @@ static int edit_distance(const char *a, const char *b)
 		d[0][j] = (int)j;
 	for (size_t i = 1; i <= n; i++) {
 		for (size_t j = 1; j <= m; j++) {
-			int ca = tolower((unsigned char)a[i - 1]), cb = tolower((unsigned char)b[j - 1]);
+			int ca = tolower((unsigned char)a[i - 1]),
+			    cb = tolower((unsigned char)b[j - 1]);
 			int best = d[i - 1][j - 1] + (ca != cb);
 			if (d[i - 1][j] + 1 < best)
 				best = d[i - 1][j] + 1;
@@ -425,7 +442,8 @@ void scene_key_format(const struct scene_key *k, const void *base, char *buf, si
 		snprintf(buf, size, "%u", p ? *(const unsigned *)p : (unsigned)k->def[0]);
 		break;
 	case KT_BOOL:
-		snprintf(buf, size, "%s", (p ? *(const int *)p : k->def[0] != 0) ? "true" : "false");
+		snprintf(buf, size, "%s",
+			 (p ? *(const int *)p : k->def[0] != 0) ? "true" : "false");
 		break;
 	case KT_ENUM:
 		if (p && *(const int *)p >= 0)

@@ -36,10 +36,10 @@ enum scene_section {
 };
 
 struct scene_section_info {
-	const char *name;    /* "" for the root */
+	const char *name; /* "" for the root */
 	int is_array;
-	size_t offset;       /* of the struct (or array) inside struct thaw_scene */
-	size_t stride;       /* element size for arrays */
+	size_t offset;	     /* of the struct (or array) inside struct thaw_scene */
+	size_t stride;	     /* element size for arrays */
 	size_t count_offset; /* of the int count inside struct thaw_scene */
 	int max_count;
 	const char *help;
@@ -47,7 +47,7 @@ struct scene_section_info {
 
 enum key_type {
 	KT_FLOAT,   /* float */
-	KT_INT,     /* int */
+	KT_INT,	    /* int */
 	KT_UINT,    /* unsigned */
 	KT_BOOL,    /* int, 0 or 1; JSON true/false only */
 	KT_STRING,  /* char[size] */
@@ -72,13 +72,13 @@ struct scene_key {
 	enum scene_section sec;
 	const char *name;
 	enum key_type type;
-	const char *unit;         /* SI unit as printed: "m", "K", "px"; "" if none */
-	double def[3];            /* numbers and vectors */
-	const char *def_str;      /* strings and enums */
-	double min, max;          /* inclusive, per component; in the row's unit */
-	size_t offset, size;      /* field inside the section struct */
+	const char *unit;	  /* SI unit as printed: "m", "K", "px"; "" if none */
+	double def[3];		  /* numbers and vectors */
+	const char *def_str;	  /* strings and enums */
+	double min, max;	  /* inclusive, per component; in the row's unit */
+	size_t offset, size;	  /* field inside the section struct */
 	const char *const *names; /* KT_ENUM: NULL-terminated, in enum order */
-	unsigned shapes;          /* bit (1 << shape) where the key applies; 0 = always */
+	unsigned shapes;	  /* bit (1 << shape) where the key applies; 0 = always */
 	unsigned flags;
 	const char *help;
 };

@@ -38,7 +38,7 @@ static size_t open_comment(const char *t, size_t n)
 }
 
 int scene_json_parse(const char *t, size_t n, struct json_object **out, size_t *off,
-                     const char **why)
+		     const char **why)
 {
 	*out = NULL;
 	const char *nul = memchr(t, '\0', n);
@@ -182,8 +182,8 @@ static size_t scan_string(const char *t, size_t n, size_t i, char *out, size_t s
 	return i < n ? i + 1 : n;
 }
 
-static size_t scan_value(struct scene_locs *L, const char *t, size_t n, size_t i,
-                         const char *path, int depth, int *oom)
+static size_t scan_value(struct scene_locs *L, const char *t, size_t n, size_t i, const char *path,
+			 int depth, int *oom)
 {
 	char child[SCENE_PATH_MAX];
 	i = scene_skip_blank(t, n, i);
@@ -208,7 +208,8 @@ static size_t scan_value(struct scene_locs *L, const char *t, size_t n, size_t i
 				if (i >= n || t[i] != ':')
 					return n;
 				i = scene_skip_blank(t, n, i + 1);
-				w = snprintf(child, sizeof(child), "%s%s%s", path, *path ? "." : "", key);
+				w = snprintf(child, sizeof(child), "%s%s%s", path, *path ? "." : "",
+					     key);
 			} else {
 				w = snprintf(child, sizeof(child), "%s[%d]", path, index);
 			}
@@ -260,7 +261,7 @@ static int by_path(const void *a, const void *b)
 }
 
 const struct scene_loc *scene_locs_duplicate(const struct scene_locs *L,
-                                             const struct scene_loc **first)
+					     const struct scene_loc **first)
 {
 	/* Sorted pointers, not a quadratic scan: a hostile file may hold many
 	 * keys. */

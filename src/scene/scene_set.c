@@ -29,7 +29,7 @@ static struct json_object *parse_value(const char *text, int *ok)
 /* Split "ice[2].resolution" into section, index (-1 if none) and key (""
  * if none); on a bad path fill err and return the status. */
 static enum thaw_status split_path(const struct scene_ctx *c, const struct thaw_scene *s,
-                                   const char *path, int *sec, int *index, const char **key)
+				   const char *path, int *sec, int *index, const char **key)
 {
 	size_t n = strcspn(path, ".[");
 	char name[64];
@@ -54,36 +54,37 @@ static enum thaw_status split_path(const struct scene_ctx *c, const struct thaw_
 		long i = strtol(p + 1, &end, 10);
 		if (!si->is_array)
 			return scene_fail(c, THAW_ERR_KEY, path, SCENE_AT_KEY,
-			                  "'%s' is not an array", name);
+					  "'%s' is not an array", name);
 		if (end == p + 1 || *end != ']' || p[1] == '-' || p[1] == '+' || p[1] == ' ')
 			return scene_fail(c, THAW_ERR_KEY, path, SCENE_AT_KEY,
-			                  "expected %s[<index>]", name);
+					  "expected %s[<index>]", name);
 		int count = *(const int *)((const char *)s + si->count_offset);
 		if (i >= count)
 			return scene_fail(c, THAW_ERR_KEY, path, SCENE_AT_KEY,
-			                  "no %s[%ld]: the scene has %d", name, i, count);
+					  "no %s[%ld]: the scene has %d", name, i, count);
 		*index = (int)i;
 		p = end + 1;
 	} else if (si->is_array && *p) {
 		return scene_fail(c, THAW_ERR_KEY, path, SCENE_AT_KEY,
-		                  "'%s' is an array: name an entry, as in %s[0]%s", name, name, p);
+				  "'%s' is an array: name an entry, as in %s[0]%s", name, name, p);
 	}
 	if (!*p)
 		return THAW_OK;
 	if (*p != '.' || !p[1])
-		return scene_fail(c, THAW_ERR_KEY, path, SCENE_AT_KEY, "expected '.' and a key name");
+		return scene_fail(c, THAW_ERR_KEY, path, SCENE_AT_KEY,
+				  "expected '.' and a key name");
 	*key = p + 1;
 	if (strpbrk(*key, ".["))
 		return scene_fail(c, THAW_ERR_KEY, path, SCENE_AT_KEY,
-		                  "set the whole value: '%.*s=...'", (int)(strpbrk(*key, ".[") - path),
-		                  path);
-	if (!scene_key_find((enum scene_section)*sec, *key))
-		return scene_unknown_key(c, (enum scene_section)*sec, *key, path);
+				  "set the whole value: '%.*s=...'",
+				  (int)(strpbrk(*key, ".[") - path), path);
+	if (!scene_key_find((enum scene_section) * sec, *key))
+		return scene_unknown_key(c, (enum scene_section) * sec, *key, path);
 	return THAW_OK;
 }
 
 static enum thaw_status apply(const struct scene_ctx *c, struct thaw_scene *s, int sec, int index,
-                              const char *key, struct json_object *val, const char *path)
+			      const char *key, struct json_object *val, const char *path)
 {
 	const struct scene_section_info *si = &scene_sections[sec];
 	char obj_path[SCENE_PATH_MAX];
@@ -91,7 +92,8 @@ static enum thaw_status apply(const struct scene_ctx *c, struct thaw_scene *s, i
 		snprintf(obj_path, sizeof(obj_path), "%s[%d]", si->name, index);
 	else
 		snprintf(obj_path, sizeof(obj_path), "%s", si->name);
-	void *base = sec == SEC_ROOT ? (void *)s : scene_section_base(s, sec, index < 0 ? 0 : index);
+	void *base =
+		sec == SEC_ROOT ? (void *)s : scene_section_base(s, sec, index < 0 ? 0 : index);
 	if (*key)
 		return scene_apply_one(c, sec, base, scene_key_find(sec, key), val, obj_path);
 	if (index >= 0)
@@ -99,17 +101,18 @@ static enum thaw_status apply(const struct scene_ctx *c, struct thaw_scene *s, i
 	return scene_apply_section(c, s, sec, val, path, 1);
 }
 
-enum thaw_status thaw_scene_set(struct thaw_scene *s, const char *assignment, struct thaw_error *err)
+enum thaw_status thaw_scene_set(struct thaw_scene *s, const char *assignment,
+				struct thaw_error *err)
 {
 	const char *file = s ? s->path : NULL;
 	if (!s || !assignment)
 		return thaw_error_set(err, THAW_ERR_USAGE, file, 0, 0, NULL,
-		                      "thaw_scene_set: scene and assignment must not be NULL");
+				      "thaw_scene_set: scene and assignment must not be NULL");
 	const char *eq = strchr(assignment, '=');
 	size_t n = eq ? (size_t)(eq - assignment) : 0;
 	if (!n || n >= SCENE_PATH_MAX)
 		return thaw_error_set(err, THAW_ERR_USAGE, file, 0, 0, NULL,
-		                      "expected key.path=value, got '%.200s'", assignment);
+				      "expected key.path=value, got '%.200s'", assignment);
 	char path[SCENE_PATH_MAX];
 	memcpy(path, assignment, n);
 	path[n] = '\0';

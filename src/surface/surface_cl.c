@@ -115,8 +115,8 @@ enum thaw_status thaw_surface_cl_count(struct thaw_surface_cl *sc, const struct 
 	if (memcmp(k.dims, sc->k.dims, sizeof(k.dims)) || memcmp(k.lat, sc->k.lat, sizeof(k.lat)) ||
 	    memcmp(k.gorigin, sc->k.gorigin, sizeof(k.gorigin)) || k.spacing != sc->k.spacing)
 		return thaw_error_set(
-		    err, THAW_ERR_RANGE, NULL, 0, 0, "ice.dims",
-		    "surface: lattice differs from the one the surface was created for");
+			err, THAW_ERR_RANGE, NULL, 0, 0, "ice.dims",
+			"surface: lattice differs from the one the surface was created for");
 	sc->k = k;
 	cl_uint np = ice->count;
 	if (np > sc->strength_cap || !sc->strength) {
@@ -143,8 +143,8 @@ enum thaw_status thaw_surface_cl_count(struct thaw_surface_cl *sc, const struct 
 		return st;
 	cl_uint total = 0;
 	cl_int rc =
-	    clEnqueueReadBuffer(thaw_cl_queue(sc->cl), sc->offsets, CL_TRUE, nc * sizeof(cl_uint),
-				sizeof(cl_uint), &total, 0, NULL, NULL);
+		clEnqueueReadBuffer(thaw_cl_queue(sc->cl), sc->offsets, CL_TRUE,
+				    nc * sizeof(cl_uint), sizeof(cl_uint), &total, 0, NULL, NULL);
 	if ((st = thaw_cl_check(rc, "reading the triangle count", err)))
 		return st;
 	sc->total = total;
@@ -164,15 +164,15 @@ enum thaw_status thaw_surface_cl_emit(struct thaw_surface_cl *sc, cl_mem verts_o
 		return THAW_OK;
 	size_t need = (size_t)sc->total * THAW_SURFACE_FLOATS_PER_TRI * sizeof(float), have = 0;
 	cl_int rc = verts_out
-			? clGetMemObjectInfo(verts_out, CL_MEM_SIZE, sizeof(have), &have, NULL)
-			: CL_INVALID_MEM_OBJECT;
+			    ? clGetMemObjectInfo(verts_out, CL_MEM_SIZE, sizeof(have), &have, NULL)
+			    : CL_INVALID_MEM_OBJECT;
 	if ((st = thaw_cl_check(rc, "surface output buffer", err)))
 		return st;
 	if (have < need)
 		return thaw_error_set(
-		    err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		    "surface: output buffer holds %zu bytes, %u triangles need %zu", have,
-		    sc->total, need);
+			err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
+			"surface: output buffer holds %zu bytes, %u triangles need %zu", have,
+			sc->total, need);
 	cl_uint nc = (cl_uint)surface_cell_count(&sc->k);
 	return THAW_CL_LAUNCH(sc->cl, sc->kern[SK_EMIT], nc, err, THAW_CL_ARG(sc->k),
 			      THAW_CL_ARG(nc), THAW_CL_ARG(sc->field), THAW_CL_ARG(sc->table),

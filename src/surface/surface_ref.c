@@ -40,8 +40,8 @@ enum thaw_status surface_march_ref(const struct thaw_surface_k *k, const float *
 	for (size_t c = 0; c < ncells; c++)
 		if (offset[c + 1] != offset[c])
 			thaw_surface_emit_cell(k, field, table, (thaw_u32)c,
-					       out +
-						   (size_t)offset[c] * THAW_SURFACE_FLOATS_PER_TRI);
+					       out + (size_t)offset[c] *
+							       THAW_SURFACE_FLOATS_PER_TRI);
 	free(offset);
 	*verts = out;
 	*tri_count = (uint32_t)total;

@@ -40,7 +40,7 @@ float thaw_surface_default_iso(float support)
 	for (int i = 0; i <= ISO_SAMPLES; i++)
 		for (int j = 0; j <= i; j++) {
 			double f =
-			    face_field(support, 0.5 * i / ISO_SAMPLES, 0.5 * j / ISO_SAMPLES);
+				face_field(support, 0.5 * i / ISO_SAMPLES, 0.5 * j / ISO_SAMPLES);
 			top = f > top ? f : top;
 		}
 	return (float)(top * (1.0 + ISO_MARGIN));
@@ -86,9 +86,9 @@ enum thaw_status surface_setup(const struct thaw_ice *ice, const struct thaw_sur
 				      "voxel size must be > 0, got %g", ice->h);
 	if (!(ice->latent_heat > 0.0f) || !(ice->density > 0.0f))
 		return thaw_error_set(
-		    err, THAW_ERR_RANGE, NULL, 0, 0, "ice.latent_heat",
-		    "latent heat and density must be > 0 (got %g J/kg, %g kg/m^3)",
-		    ice->latent_heat, ice->density);
+			err, THAW_ERR_RANGE, NULL, 0, 0, "ice.latent_heat",
+			"latent heat and density must be > 0 (got %g J/kg, %g kg/m^3)",
+			ice->latent_heat, ice->density);
 
 	int c = d.cells_per_voxel;
 	/* m vertices beyond the outermost centres on each side put every

@@ -19,7 +19,7 @@ static void ice_block_free(struct thaw_ice *ice)
 /* Material as the voxelizer's defaults: 917 kg/m^3, 2090 J/(kg K),
  * 333550 J/kg; every particle at `temperature`, no latent heat or water. */
 static struct thaw_ice *ice_block_new(int nx, int ny, int nz, const unsigned char *fill, float h,
-                                      float temperature)
+				      float temperature)
 {
 	struct thaw_ice *ice = NULL;
 	thaw_ice_from_cells((const int32_t[3]){nx, ny, nz}, NULL, h, fill, temperature, &ice, NULL);

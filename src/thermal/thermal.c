@@ -32,14 +32,15 @@ static double or_default(float v, double dflt)
 }
 
 enum thaw_status thermal_setup_material(const struct thermal_material *mat,
-                                        struct thaw_thermal_k *k, struct thaw_error *err)
+					struct thaw_thermal_k *k, struct thaw_error *err)
 {
 	if (!positive(mat->h) || !positive(mat->density) || !positive(mat->heat_capacity) ||
 	    !positive(mat->latent_heat))
-		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "thermal: ice needs h, density, heat capacity and latent heat "
-		                      "> 0 (got %g m, %g kg/m^3, %g J/(kg K), %g J/kg)",
-		                      mat->h, mat->density, mat->heat_capacity, mat->latent_heat);
+		return thaw_error_set(
+			err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
+			"thermal: ice needs h, density, heat capacity and latent heat "
+			"> 0 (got %g m, %g kg/m^3, %g J/(kg K), %g J/kg)",
+			mat->h, mat->density, mat->heat_capacity, mat->latent_heat);
 	/* Double here, one rounding to float at the end, identical for both
 	 * paths because both come through this function. */
 	double h = mat->h;
@@ -63,33 +64,35 @@ static enum thaw_status check_params(const struct thaw_thermal_params *p, struct
 	if (!positive(p->dt) || !positive(p->air_temperature) || !isfinite(p->air_h) ||
 	    p->air_h < 0.0f)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "thermal: need dt > 0, air temperature > 0 K, air h >= 0 "
-		                      "(got %g s, %g K, %g W/(m^2 K))",
-		                      p->dt, p->air_temperature, p->air_h);
+				      "thermal: need dt > 0, air temperature > 0 K, air h >= 0 "
+				      "(got %g s, %g K, %g W/(m^2 K))",
+				      p->dt, p->air_temperature, p->air_h);
 	if ((unsigned)p->conduction > THAW_CONDUCTION_NONE ||
 	    (unsigned)p->substep > THAW_SUBSTEP_REFUSE)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "thermal: unknown conduction model %d or substep policy %d",
-		                      (int)p->conduction, (int)p->substep);
+				      "thermal: unknown conduction model %d or substep policy %d",
+				      (int)p->conduction, (int)p->substep);
 	if (p->conduction_radius != 0.0f &&
 	    !(p->conduction_radius > 1.0f && p->conduction_radius <= 4.0f))
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "thermal: conduction radius must be in (1, 4] voxel edges "
-		                      "(got %g)", p->conduction_radius);
+				      "thermal: conduction radius must be in (1, 4] voxel edges "
+				      "(got %g)",
+				      p->conduction_radius);
 	const float mats[3] = {p->ice_conductivity, p->water_conductivity, p->water_heat_capacity};
 	const float top[3] = {THAW_CONDUCTIVITY_MAX, THAW_CONDUCTIVITY_MAX,
-	                      THAW_WATER_HEAT_CAPACITY_MAX};
+			      THAW_WATER_HEAT_CAPACITY_MAX};
 	for (int i = 0; i < 3; i++)
 		if (mats[i] != 0.0f && !(mats[i] > 0.0f && mats[i] <= top[i]))
 			return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-			                      "thermal: conductivities must be in (0, 1e4] W/(m K) "
-			                      "and water heat capacity in (0, 1e6] J/(kg K) "
-			                      "(got %g, %g, %g)", mats[0], mats[1], mats[2]);
+					      "thermal: conductivities must be in (0, 1e4] W/(m K) "
+					      "and water heat capacity in (0, 1e6] J/(kg K) "
+					      "(got %g, %g, %g)",
+					      mats[0], mats[1], mats[2]);
 	if (p->stability_fraction != 0.0f &&
 	    !(p->stability_fraction > 0.0f && p->stability_fraction <= 1.0f))
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "thermal: stability fraction must be in (0, 1] (got %g)",
-		                      p->stability_fraction);
+				      "thermal: stability fraction must be in (0, 1] (got %g)",
+				      p->stability_fraction);
 	return THAW_OK;
 }
 
@@ -98,8 +101,8 @@ static enum thaw_status check_params(const struct thaw_thermal_params *p, struct
  * neighbours' and the air's while
  *   dt (k_max sum_o w_o + 6 h_air h^2) <= C,
  * i.e. its own weight stays >= 0.  k_max bounds every pair's k. */
-static void plan_conduction(const struct thermal_material *mat,
-                            const struct thaw_thermal_params *p, struct thermal_plan *plan)
+static void plan_conduction(const struct thermal_material *mat, const struct thaw_thermal_params *p,
+			    struct thermal_plan *plan)
 {
 	struct thaw_thermal_k *k = &plan->k;
 	double k_ice = or_default(p->ice_conductivity, THAW_ICE_CONDUCTIVITY);
@@ -108,8 +111,8 @@ static void plan_conduction(const struct thermal_material *mat,
 	double sum_w = 0.0, w_face = 0.0;
 	int faces = 0;
 	k->cond = p->conduction == THAW_CONDUCTION_THESIS ? THAW_K_COND_THESIS
-	          : p->conduction == THAW_CONDUCTION_NONE ? THAW_K_COND_NONE
-	                                                  : THAW_K_COND_SPH;
+		  : p->conduction == THAW_CONDUCTION_NONE ? THAW_K_COND_NONE
+							  : THAW_K_COND_SPH;
 	if (k->cond == THAW_K_COND_THESIS) {
 		/* Eq. 3.1 gives dT/dt with C_d = k / (rho c) of particle i's
 		 * phase; times the particle's C (Eq. 3.4) that is a heat with
@@ -119,9 +122,9 @@ static void plan_conduction(const struct thermal_material *mat,
 	plan->offset_count = 0;
 	if (k->cond != THAW_K_COND_NONE) {
 		double radius = or_default(p->conduction_radius,
-		                           k->cond == THAW_K_COND_SPH ? sqrt(2.0) : 2.0);
+					   k->cond == THAW_K_COND_SPH ? sqrt(2.0) : 2.0);
 		thermal_stencil(k->cond, radius, mat->h, plan->offs, &plan->offset_count, &faces,
-		                &w_face, &sum_w);
+				&w_face, &sum_w);
 	}
 	k->faces = faces;
 	k->offsets = faces ? 0 : plan->offset_count;
@@ -135,8 +138,8 @@ static void plan_conduction(const struct thermal_material *mat,
 }
 
 enum thaw_status thermal_plan(const struct thermal_material *mat,
-                              const struct thaw_thermal_params *p, struct thermal_plan *plan,
-                              struct thaw_error *err)
+			      const struct thaw_thermal_params *p, struct thermal_plan *plan,
+			      struct thaw_error *err)
 {
 	enum thaw_status rc = thermal_setup_material(mat, &plan->k, err);
 	if (rc || (rc = check_params(p, err)))
@@ -149,15 +152,16 @@ enum thaw_status thermal_plan(const struct thermal_material *mat,
 	if (n < 1.0)
 		n = 1.0;
 	if (p->substep == THAW_SUBSTEP_REFUSE && n > 1.0)
-		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "thermal: dt %g s is past %g s, %g of the explicit stability "
-		                      "limit %g s of this lattice and material (docs/validation.md)",
-		                      p->dt, sub_max, frac, plan->dt_limit);
+		return thaw_error_set(
+			err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
+			"thermal: dt %g s is past %g s, %g of the explicit stability "
+			"limit %g s of this lattice and material (docs/validation.md)",
+			p->dt, sub_max, frac, plan->dt_limit);
 	if (n > THERMAL_MAX_SUBSTEPS)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "thermal: dt %g s would need %.0f substeps of the stability "
-		                      "limit %g s (at most %d)",
-		                      p->dt, n, plan->dt_limit, THERMAL_MAX_SUBSTEPS);
+				      "thermal: dt %g s would need %.0f substeps of the stability "
+				      "limit %g s (at most %d)",
+				      p->dt, n, plan->dt_limit, THERMAL_MAX_SUBSTEPS);
 	plan->substeps = (int)n;
 	double dt = (double)p->dt / n, h = mat->h;
 	plan->k.dt = (float)dt;
@@ -180,8 +184,8 @@ enum thaw_status thermal_plan(const struct thermal_material *mat,
 }
 
 void thermal_totals_add(struct thaw_thermal_totals *t, const struct thermal_plan *plan, int steps,
-                        double air, double taken, double residual, double water,
-                        uint32_t removed, const uint64_t *absorbed)
+			double air, double taken, double residual, double water, uint32_t removed,
+			const uint64_t *absorbed)
 {
 	t->heat_in_air += air;
 	t->heat_taken += taken;
@@ -202,12 +206,13 @@ void thermal_totals_add(struct thaw_thermal_totals *t, const struct thermal_plan
 }
 
 enum thaw_status thaw_thermal_dt_limit(const struct thaw_ice *ice,
-                                       const struct thaw_thermal_params *p, double *limit,
-                                       struct thaw_error *err)
+				       const struct thaw_thermal_params *p, double *limit,
+				       struct thaw_error *err)
 {
 	if (!ice || !p || !limit)
-		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
-		                      "thermal: need an ice, params and somewhere to put the limit");
+		return thaw_error_set(
+			err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
+			"thermal: need an ice, params and somewhere to put the limit");
 	struct thermal_material mat = thermal_material_of(ice);
 	struct thaw_thermal_params q = *p;
 	struct thermal_plan *plan = malloc(sizeof(*plan));
@@ -227,12 +232,12 @@ enum thaw_status thaw_thermal_dt_limit(const struct thaw_ice *ice,
 }
 
 enum thaw_status thaw_thermal_params_check(const struct thaw_ice *ice,
-                                           const struct thaw_thermal_params *p,
-                                           struct thaw_error *err)
+					   const struct thaw_thermal_params *p,
+					   struct thaw_error *err)
 {
 	if (!ice || !p)
 		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
-		                      "thermal: need an ice and params");
+				      "thermal: need an ice and params");
 	struct thermal_material mat = thermal_material_of(ice);
 	struct thermal_plan *plan = malloc(sizeof(*plan));
 	if (!plan)

@@ -33,9 +33,12 @@ struct bench {
 static struct thaw_scene_source bench_source(int edge)
 {
 	float e = edge * 0.001f;
-	return (struct thaw_scene_source){
-		.shape = THAW_SOURCE_SPHERE, .center = {1.7f * e, 2.3f * e, e}, .radius = e / 3.0f,
-		.temperature = 1200.0f, .emissivity = 0.9f, .photons = 16384};
+	return (struct thaw_scene_source){.shape = THAW_SOURCE_SPHERE,
+					  .center = {1.7f * e, 2.3f * e, e},
+					  .radius = e / 3.0f,
+					  .temperature = 1200.0f,
+					  .emissivity = 0.9f,
+					  .photons = 16384};
 }
 
 /* ms per step of one configuration on one path; -1 when it fails. */
@@ -58,7 +61,7 @@ static double time_steps(struct thaw_cl *cl, int edge, const struct thaw_thermal
 		int n = pass ? steps : 1;
 		double t0 = thaw_now_ms();
 		enum thaw_status rc = tc ? thaw_thermal_cl_step(tc, &q, n, &t, &err)
-		                         : thaw_thermal_step_ref(ice, &q, n, &t, &err);
+					 : thaw_thermal_step_ref(ice, &q, n, &t, &err);
 		if (rc)
 			goto out;
 		double per = (thaw_now_ms() - t0) / n;
@@ -77,31 +80,41 @@ out:
 static void timing(struct bench *b)
 {
 	static const int edges[] = {10, 22, 46, 100}; /* 1000, 10648, 97336, 1000000 */
-	fprintf(b->out, "\n### Time per step against particle count\n\n"
-	        "Solid cubes of 1 mm ice at -10 °C in 20 °C air, dt = 0.05 s (one substep: the "
-	        "limit is 0.14 s). `+ photons`: a 1200 K sphere beside the cube, 16384 photons "
-	        "a step. ms per step, best of three calls of many steps.\n\n"
-	        "| particles | path | air only | + sph conduction (default) | + photons | "
-	        "thesis r_e = 2h + photons |\n|---:|---|---:|---:|---:|---:|\n");
+	fprintf(b->out,
+		"\n### Time per step against particle count\n\n"
+		"Solid cubes of 1 mm ice at -10 °C in 20 °C air, dt = 0.05 s (one substep: the "
+		"limit is 0.14 s). `+ photons`: a 1200 K sphere beside the cube, 16384 photons "
+		"a step. ms per step, best of three calls of many steps.\n\n"
+		"| particles | path | air only | + sph conduction (default) | + photons | "
+		"thesis r_e = 2h + photons |\n|---:|---|---:|---:|---:|---:|\n");
 	for (size_t e = 0; e < sizeof(edges) / sizeof(edges[0]); e++) {
 		int edge = edges[e];
 		if ((long)edge * edge * edge > b->max || (b->quick && edge > 22))
 			break;
 		struct thaw_scene_source src = bench_source(edge);
 		struct thaw_thermal_params p[4] = {
-			{.dt = 0.05f, .air_temperature = 293.15f, .air_h = 10.0f,
+			{.dt = 0.05f,
+			 .air_temperature = 293.15f,
+			 .air_h = 10.0f,
 			 .conduction = THAW_CONDUCTION_NONE},
 			{.dt = 0.05f, .air_temperature = 293.15f, .air_h = 10.0f},
-			{.dt = 0.05f, .air_temperature = 293.15f, .air_h = 10.0f, .sources = &src,
+			{.dt = 0.05f,
+			 .air_temperature = 293.15f,
+			 .air_h = 10.0f,
+			 .sources = &src,
 			 .source_count = 1},
-			{.dt = 0.05f, .air_temperature = 293.15f, .air_h = 10.0f, .sources = &src,
-			 .source_count = 1, .conduction = THAW_CONDUCTION_THESIS},
+			{.dt = 0.05f,
+			 .air_temperature = 293.15f,
+			 .air_h = 10.0f,
+			 .sources = &src,
+			 .source_count = 1,
+			 .conduction = THAW_CONDUCTION_THESIS},
 		};
 		for (int path = 0; path < (b->cl ? 2 : 1); path++) {
 			fprintf(b->out, "| %d | %s |", edge * edge * edge, path ? "CL" : "C");
 			for (int c = 0; c < 4; c++)
 				fprintf(b->out, " %.3f |",
-				        time_steps(path ? b->cl : NULL, edge, &p[c]));
+					time_steps(path ? b->cl : NULL, edge, &p[c]));
 			fprintf(b->out, "\n");
 			fflush(b->out);
 		}
@@ -124,19 +137,22 @@ static const struct {
 static void resolution(struct bench *b)
 {
 	int top = b->quick ? 16 : 64;
-	fprintf(b->out, "\n### Conduction error against resolution\n\n"
-	        "Slab at -2 °C, face held at 0 °C, against the erf solution at t = 3.45 s "
-	        "(delta = 2 sqrt(alpha t) = 4 mm); dt = 0.5 x the limit. Errors relative to "
-	        "the 2 K step, on the centre column; order from the L2 error of the row "
-	        "before; ms for the whole run.\n\n"
-	        "| model | per delta | h (mm) | steps | L2 | Linf | order | C ms | CL ms |\n"
-	        "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+	fprintf(b->out,
+		"\n### Conduction error against resolution\n\n"
+		"Slab at -2 °C, face held at 0 °C, against the erf solution at t = 3.45 s "
+		"(delta = 2 sqrt(alpha t) = 4 mm); dt = 0.5 x the limit. Errors relative to "
+		"the 2 K step, on the centre column; order from the L2 error of the row "
+		"before; ms for the whole run.\n\n"
+		"| model | per delta | h (mm) | steps | L2 | Linf | order | C ms | CL ms |\n"
+		"|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
 	for (size_t m = 0; m < sizeof(slab_models) / sizeof(slab_models[0]); m++) {
 		double prev = 0.0;
 		for (int n = 4; n <= top; n *= 2) {
 			struct tv_slab s = {.model = slab_models[m].model,
-			                    .radius = slab_models[m].radius, .per_delta = n,
-			                    .dt_fraction = 0.5, .width = slab_models[m].width};
+					    .radius = slab_models[m].radius,
+					    .per_delta = n,
+					    .dt_fraction = 0.5,
+					    .width = slab_models[m].width};
 			struct tv_slab c = s;
 			struct thaw_error err = {0};
 			if (tv_slab_run(NULL, &s, &err) ||
@@ -144,15 +160,16 @@ static void resolution(struct bench *b)
 				thaw_error_print(&err, stderr);
 				continue;
 			}
-			fprintf(b->out, "| %s | %d | %.4g | %d | %.3e | %.3e | ", slab_models[m].name,
-			        n, s.h * 1e3, s.steps, s.l2, s.linf);
+			fprintf(b->out, "| %s | %d | %.4g | %d | %.3e | %.3e | ",
+				slab_models[m].name, n, s.h * 1e3, s.steps, s.l2, s.linf);
 			if (prev > 0.0)
 				fprintf(b->out, "%.2f |", log(prev / s.l2) / log(2.0));
 			else
 				fprintf(b->out, "– |");
 			fprintf(b->out, " %.1f | ", s.ms);
 			if (b->cl)
-				fprintf(b->out, "%.1f%s |\n", c.ms, c.l2 == s.l2 ? "" : " (differs)");
+				fprintf(b->out, "%.1f%s |\n", c.ms,
+					c.l2 == s.l2 ? "" : " (differs)");
 			else
 				fprintf(b->out, "– |\n");
 			fflush(b->out);
@@ -170,38 +187,46 @@ static void profile(struct bench *b)
 	struct tv_slab s = {0};
 	for (int m = 0; m < MODELS; m++) {
 		s = (struct tv_slab){.model = slab_models[pick[m]].model,
-		                     .radius = slab_models[pick[m]].radius, .per_delta = PER,
-		                     .dt_fraction = 0.5, .width = 1, .profile = t[m]};
+				     .radius = slab_models[pick[m]].radius,
+				     .per_delta = PER,
+				     .dt_fraction = 0.5,
+				     .width = 1,
+				     .profile = t[m]};
 		if (tv_slab_run(NULL, &s, NULL))
 			return;
 	}
 	double alpha = 2.22 / (917.0 * 2090.0), tt = 0.004 * 0.004 / (4.0 * alpha);
-	fprintf(b->out, "\n### Slab profile at 8 per delta\n\n"
-	        "T - 273.15 K along the slab at t = 3.45 s, C twin.\n\n"
-	        "| x (mm) | erf solution | sph (default) | thesis r_e = 2h | thesis r_e = 1.2h |\n"
-	        "|---:|---:|---:|---:|---:|\n");
+	fprintf(b->out,
+		"\n### Slab profile at 8 per delta\n\n"
+		"T - 273.15 K along the slab at t = 3.45 s, C twin.\n\n"
+		"| x (mm) | erf solution | sph (default) | thesis r_e = 2h | thesis r_e = 1.2h |\n"
+		"|---:|---:|---:|---:|---:|\n");
 	for (int x = 0; x < CELLS - PER; x++) {
 		double exact = -2.0 * erf(x * s.h / (2.0 * sqrt(alpha * tt)));
 		fprintf(b->out, "| %.2f | %.4f | %.4f | %.4f | %.4f |\n", x * s.h * 1e3, exact,
-		        t[0][x] - THAW_KELVIN_0C, t[1][x] - THAW_KELVIN_0C,
-		        t[2][x] - THAW_KELVIN_0C);
+			t[0][x] - THAW_KELVIN_0C, t[1][x] - THAW_KELVIN_0C,
+			t[2][x] - THAW_KELVIN_0C);
 	}
 }
 
 static void time_step(struct bench *b)
 {
 	static const double frac[] = {0.1, 0.25, 0.5, 0.75, 0.9, 1.0, 2.0, 10.0, 100.0};
-	fprintf(b->out, "\n### Conduction error against time step\n\n"
-	        "The slab at 16 per delta (h = 0.25 mm; limit %s), default model, stability "
-	        "fraction 1 so that dt up to the limit runs as asked; past it the solver "
-	        "splits each step into substeps below the limit.\n\n"
-	        "| dt / limit | steps | substeps | L2 | Linf | C ms | CL ms |\n"
-	        "|---:|---:|---:|---:|---:|---:|---:|\n", "h^2 / (6 alpha) = 9.0 ms");
+	fprintf(b->out,
+		"\n### Conduction error against time step\n\n"
+		"The slab at 16 per delta (h = 0.25 mm; limit %s), default model, stability "
+		"fraction 1 so that dt up to the limit runs as asked; past it the solver "
+		"splits each step into substeps below the limit.\n\n"
+		"| dt / limit | steps | substeps | L2 | Linf | C ms | CL ms |\n"
+		"|---:|---:|---:|---:|---:|---:|---:|\n",
+		"h^2 / (6 alpha) = 9.0 ms");
 	for (size_t f = 0; f < sizeof(frac) / sizeof(frac[0]); f++) {
 		if (b->quick && frac[f] < 0.25)
 			continue;
-		struct tv_slab s = {.model = THAW_CONDUCTION_SPH, .per_delta = 16,
-		                    .dt_fraction = frac[f], .width = 1};
+		struct tv_slab s = {.model = THAW_CONDUCTION_SPH,
+				    .per_delta = 16,
+				    .dt_fraction = frac[f],
+				    .width = 1};
 		struct tv_slab c = s;
 		struct thaw_error err = {0};
 		if (tv_slab_run(NULL, &s, &err) || (b->cl && tv_slab_run(b->cl, &c, &err))) {
@@ -209,7 +234,7 @@ static void time_step(struct bench *b)
 			continue;
 		}
 		fprintf(b->out, "| %g | %d | %d | %.3e | %.3e | %.1f | ", frac[f], s.steps,
-		        s.substeps, s.l2, s.linf, s.ms);
+			s.substeps, s.l2, s.linf, s.ms);
 		if (b->cl)
 			fprintf(b->out, "%.1f |\n", c.ms);
 		else
@@ -220,32 +245,43 @@ static void time_step(struct bench *b)
 static void closed_forms(struct bench *b)
 {
 	fprintf(b->out, "\n### Air and photons against closed forms\n\n"
-	        "| experiment | setting | C error | CL error |\n|---|---|---:|---:|\n");
+			"| experiment | setting | C error | CL error |\n|---|---|---:|---:|\n");
 	const float hs[] = {5.0f, 10.0f, 20.0f};
 	for (int i = 0; i < 3; i++) {
 		double e[2] = {NAN, NAN}, bi = 0.0;
 		for (int path = 0; path < (b->cl ? 2 : 1); path++) {
-			struct tv_lumped l = {.n = 4, .h = 0.001f, .t0 = 243.15f, .t_air = 268.15f,
-			                      .h_air = hs[i], .dt = 1.0f};
+			struct tv_lumped l = {.n = 4,
+					      .h = 0.001f,
+					      .t0 = 243.15f,
+					      .t_air = 268.15f,
+					      .h_air = hs[i],
+					      .dt = 1.0f};
 			l.t_end = (float)(2.0 * 917.0 * 2090.0 * 0.004 / (6.0 * 10.0));
 			if (tv_lumped_run(path ? b->cl : NULL, &l, NULL) == THAW_OK)
 				e[path] = l.worst;
 			bi = l.biot;
 		}
-		fprintf(b->out, "| lumped heating, 4^3 cube, 256 s | h_air = %g W/(m^2 K), Bi = "
-		        "%.4f | %.2e | %.2e |\n", hs[i], bi, e[0], e[1]);
+		fprintf(b->out,
+			"| lumped heating, 4^3 cube, 256 s | h_air = %g W/(m^2 K), Bi = "
+			"%.4f | %.2e | %.2e |\n",
+			hs[i], bi, e[0], e[1]);
 	}
 	const float dts[] = {2.0f, 1.0f, 0.25f};
 	for (int i = 0; i < 3; i++) {
 		double e[2] = {NAN, NAN};
 		for (int path = 0; path < (b->cl ? 2 : 1); path++) {
-			struct tv_ablation a = {.n = 4, .depth = 12, .layers = 8, .h = 0.001f,
-			                        .t_source = 600.0f, .dt = dts[i]};
+			struct tv_ablation a = {.n = 4,
+						.depth = 12,
+						.layers = 8,
+						.h = 0.001f,
+						.t_source = 600.0f,
+						.dt = dts[i]};
 			if (tv_ablation_run(path ? b->cl : NULL, &a, NULL) == THAW_OK)
 				e[path] = a.v / a.v_exact - 1.0;
 		}
-		fprintf(b->out, "| ablation, 600 K panel, 1 mm | dt = %g s | %+.2f %% | %+.2f %% |\n",
-		        dts[i], 100.0 * e[0], 100.0 * e[1]);
+		fprintf(b->out,
+			"| ablation, 600 K panel, 1 mm | dt = %g s | %+.2f %% | %+.2f %% |\n",
+			dts[i], 100.0 * e[0], 100.0 * e[1]);
 	}
 }
 
@@ -257,25 +293,31 @@ static void photon_noise(struct bench *b)
 	static const int counts[] = {1024, 4096, 16384, 65536, 262144};
 	const double pi = 3.14159265358979323846, a = 4.0, d = 20.0;
 	double frac = 4.0 * asin(a * a / (a * a + d * d)) / (4.0 * pi);
-	fprintf(b->out, "\n### Photon count\n\n"
-	        "A 1200 K sphere 20 voxels from the face of an 8^3 cube of 1 mm voxels (solid "
-	        "angle %.4f of the sphere's). Share absorbed against it, photons per face "
-	        "particle and step, their rms spread over the face, C ms per step.\n\n"
-	        "| photons a step | share absorbed, error | per face particle | spread | C ms |\n"
-	        "|---:|---:|---:|---:|---:|\n", frac);
+	fprintf(b->out,
+		"\n### Photon count\n\n"
+		"A 1200 K sphere 20 voxels from the face of an 8^3 cube of 1 mm voxels (solid "
+		"angle %.4f of the sphere's). Share absorbed against it, photons per face "
+		"particle and step, their rms spread over the face, C ms per step.\n\n"
+		"| photons a step | share absorbed, error | per face particle | spread | C ms |\n"
+		"|---:|---:|---:|---:|---:|\n",
+		frac);
 	for (size_t c = 0; c < sizeof(counts) / sizeof(counts[0]); c++) {
 		if (b->quick && counts[c] > 16384)
 			break;
 		struct thaw_ice *ice = ice_block_new(8, 8, 8, NULL, 0.001f, 100.0f);
 		if (!ice)
 			return;
-		struct thaw_scene_source src = {
-			.shape = THAW_SOURCE_SPHERE, .center = {-0.020f, 0.004f, 0.004f},
-			.radius = 0.001f, .temperature = 1200.0f, .emissivity = 1.0f,
-			.photons = counts[c]};
-		struct thaw_thermal_params p = {.dt = 0.001f, .air_temperature = 100.0f,
-		                                .conduction = THAW_CONDUCTION_NONE,
-		                                .sources = &src, .source_count = 1};
+		struct thaw_scene_source src = {.shape = THAW_SOURCE_SPHERE,
+						.center = {-0.020f, 0.004f, 0.004f},
+						.radius = 0.001f,
+						.temperature = 1200.0f,
+						.emissivity = 1.0f,
+						.photons = counts[c]};
+		struct thaw_thermal_params p = {.dt = 0.001f,
+						.air_temperature = 100.0f,
+						.conduction = THAW_CONDUCTION_NONE,
+						.sources = &src,
+						.source_count = 1};
 		struct thaw_thermal_totals t = {0};
 		double t0 = thaw_now_ms();
 		if (thaw_thermal_step_ref(ice, &p, 1, &t, NULL) == THAW_OK) {
@@ -290,8 +332,9 @@ static void photon_noise(struct bench *b)
 				}
 			double mean = s1 / 64.0, rms = sqrt(fmax(s2 / 64.0 - mean * mean, 0.0));
 			fprintf(b->out, "| %d | %+.2f %% | %.1f | %.0f %% | %.2f |\n", counts[c],
-			        100.0 * ((double)t.photons_absorbed / t.photons_emitted / frac - 1.0),
-			        mean, 100.0 * rms / mean, ms);
+				100.0 * ((double)t.photons_absorbed / t.photons_emitted / frac -
+					 1.0),
+				mean, 100.0 * rms / mean, ms);
 		}
 		ice_block_free(ice);
 	}
@@ -306,11 +349,18 @@ static void cube(struct bench *b)
 	if (!ice)
 		return;
 	ice->origin[0] = ice->origin[2] = -0.5f * side;
-	const struct thaw_scene_source src = {
-		.shape = THAW_SOURCE_SPHERE, .center = {0.05f, 0.07f, 0.03f}, .radius = 0.01f,
-		.temperature = 1200.0f, .emissivity = 0.9f, .photons = 16384};
-	struct thaw_thermal_params p = {.dt = 1.0f, .air_temperature = 293.15f, .air_h = 10.0f,
-	                                .sources = &src, .source_count = 1, .seed = 1};
+	const struct thaw_scene_source src = {.shape = THAW_SOURCE_SPHERE,
+					      .center = {0.05f, 0.07f, 0.03f},
+					      .radius = 0.01f,
+					      .temperature = 1200.0f,
+					      .emissivity = 0.9f,
+					      .photons = 16384};
+	struct thaw_thermal_params p = {.dt = 1.0f,
+					.air_temperature = 293.15f,
+					.air_h = 10.0f,
+					.sources = &src,
+					.source_count = 1,
+					.seed = 1};
 	struct thaw_thermal_totals t = {0};
 	struct thaw_thermal_cl *tc = NULL;
 	struct thaw_error err = {0};
@@ -323,17 +373,19 @@ static void cube(struct bench *b)
 	double need = m * (ice->heat_capacity * 10.0 + ice->latent_heat);
 	double half = -1.0, p_in0 = 0.0, t0 = thaw_now_ms();
 	const int per_call = 60, max_steps = 6 * 3600;
-	fprintf(b->out, "\n### Melt time of the default cube scene\n\n"
-	        "3 cm cube of %d^3 particles at -10 °C, 20 °C air with h = 10 W/(m^2 K) on "
-	        "every face (the floor is not modelled), the 1200 K sphere of r = 1 cm at "
-	        "(5, 7, 3) cm with 16384 photons a step, dt = 1 s, %s path.\n\n"
-	        "| simulated time (s) | ice left | air in (J) | photons in (J) |\n"
-	        "|---:|---:|---:|---:|\n", n, tc ? "CL" : "C");
+	fprintf(b->out,
+		"\n### Melt time of the default cube scene\n\n"
+		"3 cm cube of %d^3 particles at -10 °C, 20 °C air with h = 10 W/(m^2 K) on "
+		"every face (the floor is not modelled), the 1200 K sphere of r = 1 cm at "
+		"(5, 7, 3) cm with 16384 photons a step, dt = 1 s, %s path.\n\n"
+		"| simulated time (s) | ice left | air in (J) | photons in (J) |\n"
+		"|---:|---:|---:|---:|\n",
+		n, tc ? "CL" : "C");
 	int steps = 0;
 	while (steps < max_steps) {
 		p.first_step = (unsigned)steps;
 		enum thaw_status rc = tc ? thaw_thermal_cl_step(tc, &p, per_call, &t, &err)
-		                         : thaw_thermal_step_ref(ice, &p, per_call, &t, &err);
+					 : thaw_thermal_step_ref(ice, &p, per_call, &t, &err);
 		if (rc) {
 			thaw_error_print(&err, stderr);
 			break;
@@ -346,18 +398,19 @@ static void cube(struct bench *b)
 			half = steps;
 		if (steps % 300 == 0 || left == 0.0)
 			fprintf(b->out, "| %d | %.1f %% | %.0f | %.0f |\n", steps, 100.0 * left,
-			        t.heat_in_air, t.heat_in_photons);
+				t.heat_in_air, t.heat_in_photons);
 		if (left == 0.0)
 			break;
 	}
 	double a0 = 6.0 * side * side;
-	fprintf(b->out, "\nMelted half the particles at %.0f s and all at %d s (%.1f min); wall "
-	        "time %.1f s. Heat to melt it all: m (c 10 K + L) = %.0f J. Mean power in over "
-	        "the first 10 min: %.2f W (air at 0 °C surface: h A dT = %.2f W). "
-	        "Energy-balance estimates: constant area, %.0f J / %.2f W = %.0f s; area "
-	        "shrinking as V^(2/3), 3 x that = %.0f s.\n",
-	        half, steps, steps / 60.0, (thaw_now_ms() - t0) / 1e3, need, p_in0,
-	        10.0 * a0 * 20.0, need, p_in0, need / p_in0, 3.0 * need / p_in0);
+	fprintf(b->out,
+		"\nMelted half the particles at %.0f s and all at %d s (%.1f min); wall "
+		"time %.1f s. Heat to melt it all: m (c 10 K + L) = %.0f J. Mean power in over "
+		"the first 10 min: %.2f W (air at 0 °C surface: h A dT = %.2f W). "
+		"Energy-balance estimates: constant area, %.0f J / %.2f W = %.0f s; area "
+		"shrinking as V^(2/3), 3 x that = %.0f s.\n",
+		half, steps, steps / 60.0, (thaw_now_ms() - t0) / 1e3, need, p_in0,
+		10.0 * a0 * 20.0, need, p_in0, need / p_in0, 3.0 * need / p_in0);
 	thaw_thermal_cl_destroy(tc);
 	ice_block_free(ice);
 }
@@ -368,8 +421,8 @@ int thaw_bench_thermal(int argc, char **argv, FILE *out)
 		const char *name;
 		void (*run)(struct bench *);
 	} tables[] = {{"timing", timing}, {"resolution", resolution}, {"profile", profile},
-	              {"dt", time_step},  {"closed", closed_forms},   {"photons", photon_noise},
-	              {"cube", cube}};
+		      {"dt", time_step},  {"closed", closed_forms},   {"photons", photon_noise},
+		      {"cube", cube}};
 	enum { TABLES = sizeof(tables) / sizeof(tables[0]) };
 	struct bench b = {.out = out, .max = 1000000, .cube_res = 32};
 	int want[TABLES] = {1, 1, 1, 1, 1, 1, 0}, want_cl = 1;
@@ -401,8 +454,10 @@ int thaw_bench_thermal(int argc, char **argv, FILE *out)
 		} else if (!strcmp(argv[a], "--no-cl")) {
 			want_cl = 0;
 		} else {
-			fprintf(stderr, "usage: %s [--max N] [--quick] [--cube] [--no-cl] "
-			        "[--cube-res N] [--only TABLE]\n", argc ? argv[0] : "thermal");
+			fprintf(stderr,
+				"usage: %s [--max N] [--quick] [--cube] [--no-cl] "
+				"[--cube-res N] [--only TABLE]\n",
+				argc ? argv[0] : "thermal");
 			return 2;
 		}
 	}
@@ -416,7 +471,7 @@ int thaw_bench_thermal(int argc, char **argv, FILE *out)
 		b.cl = NULL;
 	}
 	fprintf(out, "# thaw bench thermal\n\nOpenCL: %s\n",
-	        b.cl ? thaw_cl_describe(b.cl) : "none (C twin only)");
+		b.cl ? thaw_cl_describe(b.cl) : "none (C twin only)");
 	for (int t = 0; t < TABLES; t++)
 		if (want[t])
 			tables[t].run(&b);

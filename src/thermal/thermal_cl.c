@@ -12,23 +12,19 @@
 extern const char thaw_thermal_cl_source[];
 
 static const char *const thermal_kernel_names[THERMAL_K_COUNT] = {
-	[THERMAL_K_PHOTONS] = "thermal_photons",
-	[THERMAL_K_DEPOSIT] = "thermal_deposit",
-	[THERMAL_K_GATHER] = "thermal_gather",
-	[THERMAL_K_APPLY] = "thermal_apply",
-	[THERMAL_K_NEIGHBOURS] = "thermal_neighbours",
-	[THERMAL_K_TALLY] = "thermal_tally",
+	[THERMAL_K_PHOTONS] = "thermal_photons",       [THERMAL_K_DEPOSIT] = "thermal_deposit",
+	[THERMAL_K_GATHER] = "thermal_gather",	       [THERMAL_K_APPLY] = "thermal_apply",
+	[THERMAL_K_NEIGHBOURS] = "thermal_neighbours", [THERMAL_K_TALLY] = "thermal_tally",
 };
 
-
 static enum thaw_status make_buffer(struct thaw_thermal_cl *tc, size_t size, const void *host,
-                                    cl_mem *out, const char *what, struct thaw_error *err)
+				    cl_mem *out, const char *what, struct thaw_error *err)
 {
 	cl_int rc;
 	/* A zero-sized CL buffer is invalid; an empty ice still gets one. */
 	cl_mem_flags flags = CL_MEM_READ_WRITE | (host && size ? CL_MEM_COPY_HOST_PTR : 0);
 	*out = clCreateBuffer(thaw_cl_context(tc->cl), flags, size ? size : 16,
-	                      size ? (void *)host : NULL, &rc);
+			      size ? (void *)host : NULL, &rc);
 	return thaw_cl_check(rc, what, err);
 }
 
@@ -47,7 +43,7 @@ void thaw_thermal_cl_destroy(struct thaw_thermal_cl *tc)
 	for (int i = THERMAL_S_COUNT - 1; i >= 0; i--)
 		release(&tc->scratch[i]);
 	cl_mem *b[] = {&tc->buf.alive, &tc->buf.water, &tc->buf.latent, &tc->buf.temperature,
-	               &tc->buf.cell, &tc->buf.nbr, &tc->buf.ijk};
+		       &tc->buf.cell,  &tc->buf.nbr,   &tc->buf.ijk};
 	for (size_t i = 0; i < sizeof(b) / sizeof(b[0]); i++)
 		release(b[i]);
 	for (int i = 0; i < THERMAL_K_COUNT; i++)
@@ -62,7 +58,7 @@ void thaw_thermal_cl_destroy(struct thaw_thermal_cl *tc)
 }
 
 static enum thaw_status upload(struct thaw_thermal_cl *tc, const struct thaw_ice *ice,
-                               struct thaw_error *err)
+			       struct thaw_error *err)
 {
 	size_t n = ice->count, f = sizeof(float), g = tc->groups;
 	size_t cells = (size_t)ice->dims[0] * ice->dims[1] * ice->dims[2];
@@ -92,7 +88,8 @@ static enum thaw_status upload(struct thaw_thermal_cl *tc, const struct thaw_ice
 		{sizeof(tc->offs), NULL, &tc->scratch[THERMAL_S_OFFSETS], "stencil buffer"},
 	};
 	for (size_t i = 0; i < sizeof(b) / sizeof(b[0]); i++) {
-		enum thaw_status rc = make_buffer(tc, b[i].size, b[i].host, b[i].out, b[i].what, err);
+		enum thaw_status rc =
+			make_buffer(tc, b[i].size, b[i].host, b[i].out, b[i].what, err);
 		if (rc)
 			return rc;
 	}
@@ -102,10 +99,11 @@ static enum thaw_status upload(struct thaw_thermal_cl *tc, const struct thaw_ice
 	cl_int rc = CL_SUCCESS;
 	if (n) {
 		rc = clEnqueueFillBuffer(q, tc->scratch[THERMAL_S_PHOTON], &zero, sizeof(zero), 0,
-		                         n * f, 0, NULL, NULL);
+					 n * f, 0, NULL, NULL);
 		if (rc == CL_SUCCESS)
-			rc = clEnqueueFillBuffer(q, tc->scratch[THERMAL_S_HITS], &zero, sizeof(zero), 0,
-			                         n * sizeof(cl_uint), 0, NULL, NULL);
+			rc = clEnqueueFillBuffer(q, tc->scratch[THERMAL_S_HITS], &zero,
+						 sizeof(zero), 0, n * sizeof(cl_uint), 0, NULL,
+						 NULL);
 	}
 	return thaw_cl_check(rc, "clEnqueueFillBuffer (photon buffers)", err);
 }
@@ -116,27 +114,27 @@ static const char *build_options(struct thaw_cl *cl)
 	cl_device_fp_config fp = 0;
 	clGetDeviceInfo(thaw_cl_device(cl), CL_DEVICE_SINGLE_FP_CONFIG, sizeof(fp), &fp, NULL);
 	return fp & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT ? " -cl-fp32-correctly-rounded-divide-sqrt"
-	                                                  : "";
+							: "";
 }
 
 enum thaw_status thaw_thermal_cl_create(struct thaw_cl *cl, const struct thaw_ice *ice,
-                                        struct thaw_thermal_cl **out, struct thaw_error *err)
+					struct thaw_thermal_cl **out, struct thaw_error *err)
 {
 	enum thaw_status rc;
 	struct thaw_thermal_k k;
 	*out = NULL;
 	if (!cl || !ice)
 		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
-		                      "thermal: need a CL context and an ice");
+				      "thermal: need a CL context and an ice");
 	struct thermal_material mat = thermal_material_of(ice);
 	rc = thermal_setup_material(&mat, &k, err);
 	if (rc)
 		return rc;
 	if (ice->count && (!ice->ijk || !ice->nbr || !ice->cell || !ice->temperature ||
-	                   !ice->latent || !ice->water || !ice->alive))
+			   !ice->latent || !ice->water || !ice->alive))
 		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
-		                      "thermal: ice has %u particles but missing arrays",
-		                      ice->count);
+				      "thermal: ice has %u particles but missing arrays",
+				      ice->count);
 
 	struct thaw_thermal_cl *tc = calloc(1, sizeof(*tc));
 	if (!tc)
@@ -157,7 +155,7 @@ enum thaw_status thaw_thermal_cl_create(struct thaw_cl *cl, const struct thaw_ic
 		goto err_tc;
 	char opts[128];
 	snprintf(opts, sizeof(opts), "-DTHAW_LOCAL_SIZE=%d%s", THAW_CL_LOCAL_SIZE,
-	         build_options(cl));
+		 build_options(cl));
 	rc = thaw_cl_build(cl, thaw_thermal_cl_source, "thermal.cl", opts, &tc->prog, err);
 	if (rc)
 		goto err_tc;
@@ -180,15 +178,15 @@ const struct thaw_ice_buffers *thaw_thermal_cl_buffers(const struct thaw_thermal
 }
 
 enum thaw_status thaw_thermal_cl_read(struct thaw_thermal_cl *tc, struct thaw_ice *ice,
-                                      struct thaw_error *err)
+				      struct thaw_error *err)
 {
 	if (!tc || !ice)
 		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
-		                      "thermal: need a context and an ice");
+				      "thermal: need a context and an ice");
 	if (ice->count != tc->count)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "thermal: ice has %u particles, device has %u", ice->count,
-		                      (unsigned)tc->count);
+				      "thermal: ice has %u particles, device has %u", ice->count,
+				      (unsigned)tc->count);
 	if (tc->count == 0) {
 		ice->alive_count = 0;
 		return THAW_OK;
@@ -211,7 +209,7 @@ enum thaw_status thaw_thermal_cl_read(struct thaw_thermal_cl *tc, struct thaw_ic
 		/* Only the last read blocks; the in-order queue finishes the
 		 * others before it. */
 		cl_int rc = clEnqueueReadBuffer(q, r[i].m, i + 1 == nr ? CL_TRUE : CL_FALSE, 0,
-		                                r[i].size, r[i].host, 0, NULL, NULL);
+						r[i].size, r[i].host, 0, NULL, NULL);
 		if (rc != CL_SUCCESS) {
 			clFinish(q);
 			return thaw_cl_check(rc, "clEnqueueReadBuffer (ice)", err);

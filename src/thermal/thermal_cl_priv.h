@@ -28,15 +28,15 @@ enum thermal_kernel {
 
 /* The scratch buffers, released in one loop. */
 enum thermal_scratch {
-	THERMAL_S_Q,       /* float per particle: this substep's heat */
-	THERMAL_S_CARRY,   /* float per particle: heat the state could not take */
-	THERMAL_S_PHOTON,  /* float per particle: photon heat for the next substep */
-	THERMAL_S_HITS,    /* uint per particle: photons of the current source */
-	THERMAL_S_T0,      /* snapshot at the start of a call, for the tally */
+	THERMAL_S_Q,	  /* float per particle: this substep's heat */
+	THERMAL_S_CARRY,  /* float per particle: heat the state could not take */
+	THERMAL_S_PHOTON, /* float per particle: photon heat for the next substep */
+	THERMAL_S_HITS,	  /* uint per particle: photons of the current source */
+	THERMAL_S_T0,	  /* snapshot at the start of a call, for the tally */
 	THERMAL_S_E0,
 	THERMAL_S_ALIVE0,
 	THERMAL_S_PARTIAL, /* tally sums per work-group */
-	THERMAL_S_AIR,     /* two floats per work-group: air heat of the call */
+	THERMAL_S_AIR,	   /* two floats per work-group: air heat of the call */
 	THERMAL_S_OFFSETS, /* the conduction stencil */
 	THERMAL_S_COUNT
 };
@@ -47,8 +47,8 @@ struct thaw_thermal_cl {
 	cl_kernel kern[THERMAL_K_COUNT];
 	struct thaw_ice_buffers buf;
 	cl_mem scratch[THERMAL_S_COUNT];
-	cl_mem counts;      /* photons absorbed, per step and source */
-	size_t counts_cap;  /* entries */
+	cl_mem counts;	   /* photons absorbed, per step and source */
+	size_t counts_cap; /* entries */
 	uint32_t *host_counts;
 	struct thaw_thermal_partial *host_partial;
 	float *host_air;

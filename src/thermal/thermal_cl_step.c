@@ -9,7 +9,7 @@
 
 /* Stencil, carry, air sums and photon counts for a call of `steps`. */
 static enum thaw_status prepare(struct thaw_thermal_cl *tc, int steps, int snapshot,
-                                struct thaw_error *err)
+				struct thaw_error *err)
 {
 	cl_command_queue q = thaw_cl_queue(tc->cl);
 	const struct thermal_plan *plan = &tc->plan;
@@ -22,8 +22,8 @@ static enum thaw_status prepare(struct thaw_thermal_cl *tc, int steps, int snaps
 		memcpy(tc->offs, plan->offs, obytes);
 		tc->offs_count = plan->offset_count;
 		if (obytes)
-			rc = clEnqueueWriteBuffer(q, tc->scratch[THERMAL_S_OFFSETS], CL_TRUE, 0, obytes,
-			                          tc->offs, 0, NULL, NULL);
+			rc = clEnqueueWriteBuffer(q, tc->scratch[THERMAL_S_OFFSETS], CL_TRUE, 0,
+						  obytes, tc->offs, 0, NULL, NULL);
 		if (rc != CL_SUCCESS)
 			return thaw_cl_check(rc, "clEnqueueWriteBuffer (stencil)", err);
 	}
@@ -31,12 +31,13 @@ static enum thaw_status prepare(struct thaw_thermal_cl *tc, int steps, int snaps
 		size_t cap = slots > 64 ? slots + slots / 2 : 64;
 		uint32_t *h = realloc(tc->host_counts, cap * sizeof(*h));
 		if (!h)
-			return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+			return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
+					      "out of memory");
 		tc->host_counts = h;
 		if (tc->counts)
 			clReleaseMemObject(tc->counts);
 		tc->counts = clCreateBuffer(thaw_cl_context(tc->cl), CL_MEM_READ_WRITE,
-		                            cap * sizeof(cl_uint), NULL, &rc);
+					    cap * sizeof(cl_uint), NULL, &rc);
 		if (rc != CL_SUCCESS) {
 			tc->counts = NULL;
 			tc->counts_cap = 0;
@@ -45,13 +46,13 @@ static enum thaw_status prepare(struct thaw_thermal_cl *tc, int steps, int snaps
 		tc->counts_cap = cap;
 	}
 	rc = clEnqueueFillBuffer(q, tc->scratch[THERMAL_S_CARRY], &zero, sizeof(zero), 0,
-	                         n * sizeof(float), 0, NULL, NULL);
+				 n * sizeof(float), 0, NULL, NULL);
 	if (rc == CL_SUCCESS)
 		rc = clEnqueueFillBuffer(q, tc->scratch[THERMAL_S_AIR], &zero, sizeof(zero), 0,
-		                         2 * tc->groups * sizeof(float), 0, NULL, NULL);
+					 2 * tc->groups * sizeof(float), 0, NULL, NULL);
 	if (rc == CL_SUCCESS && slots)
 		rc = clEnqueueFillBuffer(q, tc->counts, &zero, sizeof(zero), 0,
-		                         slots * sizeof(cl_uint), 0, NULL, NULL);
+					 slots * sizeof(cl_uint), 0, NULL, NULL);
 	if (rc != CL_SUCCESS)
 		return thaw_cl_check(rc, "clEnqueueFillBuffer (call state)", err);
 	if (!snapshot)
@@ -72,7 +73,7 @@ static enum thaw_status prepare(struct thaw_thermal_cl *tc, int steps, int snaps
 /* Eqs. 3.5-3.7 for step `step` (slot st of the call).  Each launch lists
  * its arguments in the kernel's parameter order in cl/thermal.cl. */
 static enum thaw_status photons(struct thaw_thermal_cl *tc, unsigned step, int st,
-                                struct thaw_error *err)
+				struct thaw_error *err)
 {
 	const struct thermal_plan *plan = &tc->plan;
 	const struct thaw_ice_buffers *b = &tc->buf;
@@ -102,11 +103,11 @@ static enum thaw_status substep(struct thaw_thermal_cl *tc, struct thaw_error *e
 	cl_mem *s = tc->scratch;
 	const struct thaw_thermal_k *k = &tc->plan.k;
 	enum thaw_status rc = THAW_CL_LAUNCH(
-	    tc->cl, tc->kern[THERMAL_K_GATHER], tc->count, err, THAW_CL_ARG(tc->count),
-	    THAW_CL_ARG(*k), THAW_CL_ARG(s[THERMAL_S_OFFSETS]), THAW_CL_ARG(b->ijk),
-	    THAW_CL_ARG(b->cell), THAW_CL_ARG(b->nbr), THAW_CL_ARG(b->temperature),
-	    THAW_CL_ARG(b->latent), THAW_CL_ARG(b->alive), THAW_CL_ARG(s[THERMAL_S_PHOTON]),
-	    THAW_CL_ARG(s[THERMAL_S_Q]), THAW_CL_ARG(s[THERMAL_S_AIR]));
+		tc->cl, tc->kern[THERMAL_K_GATHER], tc->count, err, THAW_CL_ARG(tc->count),
+		THAW_CL_ARG(*k), THAW_CL_ARG(s[THERMAL_S_OFFSETS]), THAW_CL_ARG(b->ijk),
+		THAW_CL_ARG(b->cell), THAW_CL_ARG(b->nbr), THAW_CL_ARG(b->temperature),
+		THAW_CL_ARG(b->latent), THAW_CL_ARG(b->alive), THAW_CL_ARG(s[THERMAL_S_PHOTON]),
+		THAW_CL_ARG(s[THERMAL_S_Q]), THAW_CL_ARG(s[THERMAL_S_AIR]));
 	if (rc)
 		return rc;
 	return THAW_CL_LAUNCH(tc->cl, tc->kern[THERMAL_K_APPLY], tc->count, err,
@@ -116,7 +117,7 @@ static enum thaw_status substep(struct thaw_thermal_cl *tc, struct thaw_error *e
 }
 
 static enum thaw_status tally(struct thaw_thermal_cl *tc, int steps,
-                              struct thaw_thermal_totals *totals, struct thaw_error *err)
+			      struct thaw_thermal_totals *totals, struct thaw_error *err)
 {
 	cl_command_queue q = thaw_cl_queue(tc->cl);
 	const struct thermal_plan *plan = &tc->plan;
@@ -124,11 +125,11 @@ static enum thaw_status tally(struct thaw_thermal_cl *tc, int steps,
 	const struct thaw_ice_buffers *b = &tc->buf;
 	cl_mem *s = tc->scratch;
 	enum thaw_status st = THAW_CL_LAUNCH(
-	    tc->cl, tc->kern[THERMAL_K_TALLY], tc->count, err, THAW_CL_ARG(tc->count),
-	    THAW_CL_ARG(plan->k), THAW_CL_ARG(s[THERMAL_S_T0]), THAW_CL_ARG(s[THERMAL_S_E0]),
-	    THAW_CL_ARG(s[THERMAL_S_ALIVE0]), THAW_CL_ARG(b->temperature), THAW_CL_ARG(b->latent),
-	    THAW_CL_ARG(b->water), THAW_CL_ARG(b->alive), THAW_CL_ARG(s[THERMAL_S_CARRY]),
-	    THAW_CL_ARG(s[THERMAL_S_PARTIAL]));
+		tc->cl, tc->kern[THERMAL_K_TALLY], tc->count, err, THAW_CL_ARG(tc->count),
+		THAW_CL_ARG(plan->k), THAW_CL_ARG(s[THERMAL_S_T0]), THAW_CL_ARG(s[THERMAL_S_E0]),
+		THAW_CL_ARG(s[THERMAL_S_ALIVE0]), THAW_CL_ARG(b->temperature),
+		THAW_CL_ARG(b->latent), THAW_CL_ARG(b->water), THAW_CL_ARG(b->alive),
+		THAW_CL_ARG(s[THERMAL_S_CARRY]), THAW_CL_ARG(s[THERMAL_S_PARTIAL]));
 	if (st)
 		return st;
 	const struct {
@@ -145,8 +146,8 @@ static enum thaw_status tally(struct thaw_thermal_cl *tc, int steps,
 		if (!r[i].size)
 			continue;
 		/* Only the last read blocks; the in-order queue does the rest. */
-		cl_int rc = clEnqueueReadBuffer(q, r[i].m, i == 2 ? CL_TRUE : CL_FALSE, 0, r[i].size,
-		                                r[i].host, 0, NULL, NULL);
+		cl_int rc = clEnqueueReadBuffer(q, r[i].m, i == 2 ? CL_TRUE : CL_FALSE, 0,
+						r[i].size, r[i].host, 0, NULL, NULL);
 		if (rc != CL_SUCCESS) {
 			clFinish(q);
 			return thaw_cl_check(rc, "clEnqueueReadBuffer (tally)", err);
@@ -168,21 +169,21 @@ static enum thaw_status tally(struct thaw_thermal_cl *tc, int steps,
 	return THAW_OK;
 }
 
-enum thaw_status thaw_thermal_cl_step(struct thaw_thermal_cl *tc, const struct thaw_thermal_params *p,
-                                      int steps, struct thaw_thermal_totals *totals,
-                                      struct thaw_error *err)
+enum thaw_status thaw_thermal_cl_step(struct thaw_thermal_cl *tc,
+				      const struct thaw_thermal_params *p, int steps,
+				      struct thaw_thermal_totals *totals, struct thaw_error *err)
 {
 	if (!tc || !p || steps < 0)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "thermal: need a context, params and steps >= 0 (got %d)",
-		                      steps);
+				      "thermal: need a context, params and steps >= 0 (got %d)",
+				      steps);
 	enum thaw_status rc = thermal_plan(&tc->mat, p, &tc->plan, err);
 	if (rc)
 		return rc;
 	if (steps == 0 || tc->count == 0) {
 		if (totals)
 			thermal_totals_add(totals, &tc->plan, steps, 0.0, 0.0, 0.0, 0.0, 0,
-			                   (const uint64_t[THAW_SCENE_MAX_SOURCES]){0});
+					   (const uint64_t[THAW_SCENE_MAX_SOURCES]){0});
 		return THAW_OK;
 	}
 	if ((rc = prepare(tc, steps, totals != NULL, err)))

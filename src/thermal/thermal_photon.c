@@ -22,11 +22,11 @@ static void set3(float *dst, double x, double y, double z)
 }
 
 static enum thaw_status check_source(const struct thaw_scene_source *s, int i,
-                                     struct thaw_error *err)
+				     struct thaw_error *err)
 {
 	int ok = (s->shape == THAW_SOURCE_RECTANGLE || s->shape == THAW_SOURCE_SPHERE) &&
-	         finite3(s->center) && isfinite(s->temperature) && s->temperature >= 0.0f &&
-	         s->emissivity >= 0.0f && s->emissivity <= 1.0f && s->photons >= 0;
+		 finite3(s->center) && isfinite(s->temperature) && s->temperature >= 0.0f &&
+		 s->emissivity >= 0.0f && s->emissivity <= 1.0f && s->photons >= 0;
 	if (ok && s->shape == THAW_SOURCE_RECTANGLE)
 		ok = finite3(s->normal) && isfinite(s->size[0]) && isfinite(s->size[1]) &&
 		     s->size[0] > 0.0f && s->size[1] > 0.0f &&
@@ -35,9 +35,10 @@ static enum thaw_status check_source(const struct thaw_scene_source *s, int i,
 		ok = isfinite(s->radius) && s->radius > 0.0f;
 	if (!ok)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "thermal: source %d needs a known shape, finite centre, "
-		                      "T >= 0 K, emissivity in [0, 1], photons >= 0 and a positive "
-		                      "size or radius (and a normal)", i);
+				      "thermal: source %d needs a known shape, finite centre, "
+				      "T >= 0 K, emissivity in [0, 1], photons >= 0 and a positive "
+				      "size or radius (and a normal)",
+				      i);
 	return THAW_OK;
 }
 
@@ -91,8 +92,8 @@ static void sphere(const struct thaw_scene_source *s, uint32_t n, struct thermal
 }
 
 enum thaw_status thermal_photon_plan(const struct thermal_material *mat,
-                                     const struct thaw_thermal_params *p,
-                                     struct thermal_plan *plan, struct thaw_error *err)
+				     const struct thaw_thermal_params *p, struct thermal_plan *plan,
+				     struct thaw_error *err)
 {
 	plan->source_count = 0;
 	plan->grid = (struct thaw_photon_grid){
@@ -103,9 +104,9 @@ enum thaw_status thermal_photon_plan(const struct thermal_material *mat,
 	if (p->source_count < 0 || p->source_count > THAW_SCENE_MAX_SOURCES ||
 	    (p->source_count > 0 && !p->sources) || p->photons < 0)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "thermal: need 0 to %d sources (got %d) and photons >= 0 "
-		                      "(got %d)", THAW_SCENE_MAX_SOURCES, p->source_count,
-		                      p->photons);
+				      "thermal: need 0 to %d sources (got %d) and photons >= 0 "
+				      "(got %d)",
+				      THAW_SCENE_MAX_SOURCES, p->source_count, p->photons);
 	for (int i = 0; i < p->source_count; i++) {
 		const struct thaw_scene_source *s = &p->sources[i];
 		enum thaw_status rc = check_source(s, i, err);

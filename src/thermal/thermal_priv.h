@@ -18,8 +18,8 @@
 /* The material and lattice of an ice, copied so the CL path needs no ice
  * after create. */
 struct thermal_material {
-	float h;             /* m */
-	float density;       /* kg/m^3 */
+	float h;	     /* m */
+	float density;	     /* kg/m^3 */
 	float heat_capacity; /* J/(kg K) */
 	float latent_heat;   /* J/kg */
 	float origin[3];     /* m */
@@ -29,21 +29,21 @@ struct thermal_material {
 /* One heat source as a step uses it. */
 struct thermal_source {
 	struct thaw_photon_source k; /* key filled per step (thermal_photon_key) */
-	uint32_t photons;            /* n_a n_b */
-	double energy;               /* J emitted per step, Eq. 3.5 */
-	float e_p;                   /* J per photon, E / N */
+	uint32_t photons;	     /* n_a n_b */
+	double energy;		     /* J emitted per step, Eq. 3.5 */
+	float e_p;		     /* J per photon, E / N */
 };
 
 /* Everything a call needs, worked out once from material and params. */
 struct thermal_plan {
-	struct thaw_thermal_k k;     /* one substep */
-	int substeps;                /* per step */
-	double dt_limit;             /* s */
-	uint32_t ran;                /* enum thaw_thermal_ran of every step */
-	int offset_count;            /* table entries (0 with k.faces) */
+	struct thaw_thermal_k k; /* one substep */
+	int substeps;		 /* per step */
+	double dt_limit;	 /* s */
+	uint32_t ran;		 /* enum thaw_thermal_ran of every step */
+	int offset_count;	 /* table entries (0 with k.faces) */
 	struct thaw_thermal_offset offs[THERMAL_MAX_OFFSETS];
 	struct thaw_photon_grid grid;
-	int source_count;            /* active sources only */
+	int source_count; /* active sources only */
 	struct thermal_source src[THAW_SCENE_MAX_SOURCES];
 	unsigned seed, first_step;
 };
@@ -53,12 +53,12 @@ struct thermal_material thermal_material_of(const struct thaw_ice *ice);
 /* Fill the material part of k (heat_cap, e_total, v_d, t_melt and their
  * reciprocals).  THAW_ERR_RANGE unless every value is finite and > 0. */
 enum thaw_status thermal_setup_material(const struct thermal_material *mat,
-                                        struct thaw_thermal_k *k, struct thaw_error *err);
+					struct thaw_thermal_k *k, struct thaw_error *err);
 
 /* Check p and build the plan (see thaw/thermal.h for what is refused). */
 enum thaw_status thermal_plan(const struct thermal_material *mat,
-                              const struct thaw_thermal_params *p, struct thermal_plan *plan,
-                              struct thaw_error *err);
+			      const struct thaw_thermal_params *p, struct thermal_plan *plan,
+			      struct thaw_error *err);
 
 /*
  * The conduction stencil (thermal_stencil.c): for model THAW_K_COND_* and
@@ -68,19 +68,19 @@ enum thaw_status thermal_plan(const struct thermal_material *mat,
  * *w_face is theirs).  *sum_w is the sum of all weights, for the limit.
  */
 void thermal_stencil(int model, double radius, double h, struct thaw_thermal_offset *offs,
-                     int *count, int *faces, double *w_face, double *sum_w);
+		     int *count, int *faces, double *w_face, double *sum_w);
 
 /* Check and set up p's sources for steps of p->dt (thermal_photon.c). */
 enum thaw_status thermal_photon_plan(const struct thermal_material *mat,
-                                     const struct thaw_thermal_params *p,
-                                     struct thermal_plan *plan, struct thaw_error *err);
+				     const struct thaw_thermal_params *p, struct thermal_plan *plan,
+				     struct thaw_error *err);
 
 /* The jitter key of source s in step `step` of the run. */
 uint32_t thermal_photon_key(const struct thermal_plan *plan, int s, unsigned step);
 
 /* Add one call's counts to totals (both paths). */
 void thermal_totals_add(struct thaw_thermal_totals *t, const struct thermal_plan *plan, int steps,
-                        double air, double taken, double residual, double water,
-                        uint32_t removed, const uint64_t *absorbed);
+			double air, double taken, double residual, double water, uint32_t removed,
+			const uint64_t *absorbed);
 
 #endif

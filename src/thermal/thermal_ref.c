@@ -11,10 +11,10 @@ static enum thaw_status check_ice(const struct thaw_ice *ice, struct thaw_error 
 	if (!ice)
 		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL, "thermal: no ice");
 	if (ice->count && (!ice->ijk || !ice->nbr || !ice->cell || !ice->temperature ||
-	                   !ice->latent || !ice->water || !ice->alive))
+			   !ice->latent || !ice->water || !ice->alive))
 		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
-		                      "thermal: ice has %u particles but missing arrays",
-		                      ice->count);
+				      "thermal: ice has %u particles but missing arrays",
+				      ice->count);
 	return THAW_OK;
 }
 
@@ -43,7 +43,7 @@ static int scratch_alloc(struct scratch *s, size_t n)
 
 /* Thermal photons of one step (kernels thermal_photons, thermal_deposit). */
 static void photons(const struct thermal_plan *plan, const struct thaw_ice *ice, unsigned step,
-                    struct scratch *s, uint64_t *absorbed)
+		    struct scratch *s, uint64_t *absorbed)
 {
 	for (int si = 0; si < plan->source_count; si++) {
 		struct thaw_photon_source src = plan->src[si].k;
@@ -67,15 +67,15 @@ static void photons(const struct thermal_plan *plan, const struct thaw_ice *ice,
 }
 
 enum thaw_status thaw_thermal_step_ref(struct thaw_ice *ice, const struct thaw_thermal_params *p,
-                                       int steps, struct thaw_thermal_totals *totals,
-                                       struct thaw_error *err)
+				       int steps, struct thaw_thermal_totals *totals,
+				       struct thaw_error *err)
 {
 	enum thaw_status rc = check_ice(ice, err);
 	if (rc)
 		return rc;
 	if (!p || steps < 0)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "thermal: need params and steps >= 0 (got %d)", steps);
+				      "thermal: need params and steps >= 0 (got %d)", steps);
 	struct thermal_material mat = thermal_material_of(ice);
 	struct thermal_plan *plan = malloc(sizeof(*plan));
 	struct scratch s = {0};
@@ -101,16 +101,16 @@ enum thaw_status thaw_thermal_step_ref(struct thaw_ice *ice, const struct thaw_t
 				if (!ice->alive[i])
 					continue;
 				float a;
-				s.q[i] = thaw_thermal_gather(k, plan->offs, i, ice->ijk, ice->cell,
-				                             ice->nbr, ice->temperature, ice->latent,
-				                             ice->alive, s.photon_q, &a);
+				s.q[i] = thaw_thermal_gather(
+					k, plan->offs, i, ice->ijk, ice->cell, ice->nbr,
+					ice->temperature, ice->latent, ice->alive, s.photon_q, &a);
 				air += a;
 			}
 			for (uint32_t i = 0; i < ice->count; i++) {
 				if (!ice->alive[i])
 					continue;
 				taken += thaw_thermal_apply(k, i, s.q[i], s.carry, ice->temperature,
-				                            ice->latent, ice->water, ice->alive);
+							    ice->latent, ice->water, ice->alive);
 				if (!ice->alive[i]) {
 					removed++;
 					water += ice->water[i];
@@ -126,7 +126,7 @@ enum thaw_status thaw_thermal_step_ref(struct thaw_ice *ice, const struct thaw_t
 	ice->alive_count = ice->alive_count > removed ? ice->alive_count - removed : 0;
 	if (totals)
 		thermal_totals_add(totals, plan, steps, air, taken, residual, water, removed,
-		                   absorbed);
+				   absorbed);
 	rc = THAW_OK;
 out:
 	scratch_free(&s);

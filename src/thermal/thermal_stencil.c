@@ -44,7 +44,7 @@ static double kappa_sph(double s, double rho)
 }
 
 void thermal_stencil(int model, double radius, double h, struct thaw_thermal_offset *offs,
-                     int *count, int *faces, double *w_face, double *sum_w)
+		     int *count, int *faces, double *w_face, double *sum_w)
 {
 	double kap[THERMAL_MAX_OFFSETS], moment = 0.0;
 	int n = 0, r = (int)ceil(radius), only_faces = 1;
@@ -56,7 +56,7 @@ void thermal_stencil(int model, double radius, double h, struct thaw_thermal_off
 				if (s2 == 0 || !(s < radius) || n == THERMAL_MAX_OFFSETS)
 					continue;
 				double kv = model == THAW_K_COND_THESIS ? kappa_thesis(s, radius)
-				                                        : kappa_sph(s, radius);
+									: kappa_sph(s, radius);
 				if (!(kv > 0.0))
 					continue;
 				offs[n] = (struct thaw_thermal_offset){dx, dy, dz, 0.0f};

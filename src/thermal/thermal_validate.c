@@ -19,8 +19,8 @@ int tv_finite(const struct thaw_ice *ice, const struct thaw_thermal_totals *t)
 			return 0;
 	if (!t)
 		return 1;
-	const double v[] = {t->heat_in_air,  t->water_released, t->heat_in_photons,
-	                    t->photon_emitted, t->heat_taken,   t->heat_residual};
+	const double v[] = {t->heat_in_air,    t->water_released, t->heat_in_photons,
+			    t->photon_emitted, t->heat_taken,	  t->heat_residual};
 	for (size_t i = 0; i < sizeof(v) / sizeof(v[0]); i++)
 		if (!isfinite(v[i]))
 			return 0;
@@ -28,8 +28,8 @@ int tv_finite(const struct thaw_ice *ice, const struct thaw_thermal_totals *t)
 }
 
 enum thaw_status tv_run(struct thaw_cl *cl, struct thaw_ice *ice,
-                        const struct thaw_thermal_params *p, int steps, int per_call,
-                        struct thaw_thermal_totals *tot, double *ms, struct thaw_error *err)
+			const struct thaw_thermal_params *p, int steps, int per_call,
+			struct thaw_thermal_totals *tot, double *ms, struct thaw_error *err)
 {
 	struct thaw_thermal_params q = *p;
 	struct thaw_thermal_cl *tc = NULL;
@@ -43,7 +43,7 @@ enum thaw_status tv_run(struct thaw_cl *cl, struct thaw_ice *ice,
 		int n = steps - done < per_call ? steps - done : per_call;
 		q.first_step = p->first_step + (unsigned)done;
 		rc = tc ? thaw_thermal_cl_step(tc, &q, n, tot, err)
-		        : thaw_thermal_step_ref(ice, &q, n, tot, err);
+			: thaw_thermal_step_ref(ice, &q, n, tot, err);
 	}
 	if (tc && !rc)
 		clFinish(thaw_cl_queue(cl));
@@ -73,8 +73,11 @@ enum thaw_status tv_slab_run(struct thaw_cl *cl, struct tv_slab *s, struct thaw_
 			ice->latent[i] = (float)(0.99 * e_total);
 		}
 	struct thaw_thermal_params p = {
-		.air_temperature = t_0, .conduction = s->model, .conduction_radius = s->radius,
-		.ice_conductivity = 2.22f, .water_conductivity = 2.22f,
+		.air_temperature = t_0,
+		.conduction = s->model,
+		.conduction_radius = s->radius,
+		.ice_conductivity = 2.22f,
+		.water_conductivity = 2.22f,
 		/* rho_w c_w = rho_ice c_ice: water conducts like ice here */
 		.water_heat_capacity =
 			(float)(ice->density * ice->heat_capacity / THAW_WATER_DENSITY),
@@ -126,8 +129,8 @@ enum thaw_status tv_lumped_run(struct thaw_cl *cl, struct tv_lumped *s, struct t
 	double side = (double)s->n * s->h;
 	s->tau = (double)ice->density * ice->heat_capacity * side / (6.0 * s->h_air);
 	s->biot = s->h_air * (side / 6.0) / THAW_ICE_CONDUCTIVITY;
-	struct thaw_thermal_params p = {.dt = s->dt, .air_temperature = s->t_air,
-	                                .air_h = s->h_air};
+	struct thaw_thermal_params p = {
+		.dt = s->dt, .air_temperature = s->t_air, .air_h = s->h_air};
 	int steps = (int)ceil(s->t_end / s->dt), every = steps / 50 > 0 ? steps / 50 : 1;
 	enum thaw_status rc = THAW_OK;
 	struct thaw_thermal_cl *tc = NULL;
@@ -137,7 +140,7 @@ enum thaw_status tv_lumped_run(struct thaw_cl *cl, struct tv_lumped *s, struct t
 	for (int done = 0; done < steps; done += every) {
 		p.first_step = (unsigned)done;
 		rc = tc ? thaw_thermal_cl_step(tc, &p, every, NULL, err)
-		        : thaw_thermal_step_ref(ice, &p, every, NULL, err);
+			: thaw_thermal_step_ref(ice, &p, every, NULL, err);
 		if (!rc && tc)
 			rc = thaw_thermal_cl_read(tc, ice, err);
 		if (rc)
@@ -155,8 +158,7 @@ out:
 	return rc;
 }
 
-enum thaw_status tv_ablation_run(struct thaw_cl *cl, struct tv_ablation *s,
-                                 struct thaw_error *err)
+enum thaw_status tv_ablation_run(struct thaw_cl *cl, struct tv_ablation *s, struct thaw_error *err)
 {
 	int n = s->n, ny = s->depth + 4;
 	/* Air above the ice: the top four layers of the lattice are empty. */
@@ -174,11 +176,15 @@ enum thaw_status tv_ablation_run(struct thaw_cl *cl, struct tv_ablation *s,
 	struct thaw_scene_source src = {
 		.shape = THAW_SOURCE_RECTANGLE,
 		.center = {0.5f * n * s->h, (s->depth + 3.5f) * s->h, 0.5f * n * s->h},
-		.normal = {0.0f, -1.0f, 0.0f}, .size = {n * s->h, n * s->h},
-		.temperature = s->t_source, .emissivity = 1.0f,
+		.normal = {0.0f, -1.0f, 0.0f},
+		.size = {n * s->h, n * s->h},
+		.temperature = s->t_source,
+		.emissivity = 1.0f,
 		.photons = 16 * n * n}; /* 4 x 4 per column, whatever the jitter */
-	struct thaw_thermal_params p = {.dt = s->dt, .air_temperature = (float)THAW_KELVIN_0C,
-	                                .sources = &src, .source_count = 1};
+	struct thaw_thermal_params p = {.dt = s->dt,
+					.air_temperature = (float)THAW_KELVIN_0C,
+					.sources = &src,
+					.source_count = 1};
 	uint32_t target = (uint32_t)(s->layers * n * n);
 	int max_steps = (int)(4.0 * s->layers * s->h / (s->v_exact * s->dt)) + 10, steps = 0;
 	struct thaw_thermal_totals tot = {0};
@@ -189,7 +195,7 @@ enum thaw_status tv_ablation_run(struct thaw_cl *cl, struct tv_ablation *s,
 	while (tot.removed < target && steps < max_steps && !rc) {
 		p.first_step = (unsigned)steps++;
 		rc = tc ? thaw_thermal_cl_step(tc, &p, 1, &tot, err)
-		        : thaw_thermal_step_ref(ice, &p, 1, &tot, err);
+			: thaw_thermal_step_ref(ice, &p, 1, &tot, err);
 	}
 	s->t = steps * (double)s->dt;
 	s->v = tot.removed >= target ? s->layers * (double)s->h / s->t : 0.0;

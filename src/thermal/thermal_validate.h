@@ -21,17 +21,17 @@
  */
 struct tv_slab {
 	enum thaw_conduction model; /* in */
-	float radius;               /* in: r_e / h, 0 = the model's default */
-	int per_delta;              /* in: particles per delta */
-	double dt_fraction;         /* in: dt / stability limit */
-	int width;                  /* in: 1 or more */
-	double l2, linf;            /* out: relative errors */
-	double ms;                  /* out: wall time of the steps */
-	double h, dt, dt_limit;     /* out: m, s, s */
+	float radius;		    /* in: r_e / h, 0 = the model's default */
+	int per_delta;		    /* in: particles per delta */
+	double dt_fraction;	    /* in: dt / stability limit */
+	int width;		    /* in: 1 or more */
+	double l2, linf;	    /* out: relative errors */
+	double ms;		    /* out: wall time of the steps */
+	double h, dt, dt_limit;	    /* out: m, s, s */
 	int cells, steps, substeps; /* out */
-	int held;                   /* out: 1 if the held face kept its latent heat */
-	float *profile;             /* out if not NULL: the centre column's T, K,
-	                               cells entries from the held face */
+	int held;		    /* out: 1 if the held face kept its latent heat */
+	float *profile;		    /* out if not NULL: the centre column's T, K,
+				       cells entries from the held face */
 };
 enum thaw_status tv_slab_run(struct thaw_cl *cl, struct tv_slab *s, struct thaw_error *err);
 
@@ -41,10 +41,10 @@ enum thaw_status tv_slab_run(struct thaw_cl *cl, struct tv_slab *s, struct thaw_
  * tau = rho c V / (h_air A), sampled every `every` steps up to t_end.
  */
 struct tv_lumped {
-	int n;                 /* in */
+	int n;				      /* in */
 	float h, t0, t_air, h_air, dt, t_end; /* in: m, K, K, W/(m^2 K), s, s */
-	double worst;          /* out: max |T_mean - T_exact| / |T_exact - T_air| */
-	double biot, tau;      /* out: h_air (V / A) / k, s */
+	double worst;			      /* out: max |T_mean - T_exact| / |T_exact - T_air| */
+	double biot, tau;		      /* out: h_air (V / A) / k, s */
 };
 enum thaw_status tv_lumped_run(struct thaw_cl *cl, struct tv_lumped *s, struct thaw_error *err);
 
@@ -58,16 +58,15 @@ struct tv_ablation {
 	int n, depth, layers;  /* in */
 	float h, t_source, dt; /* in: m, K, s */
 	double v, v_exact;     /* out: m/s */
-	double t;              /* out: s to remove the layers */
+	double t;	       /* out: s to remove the layers */
 };
-enum thaw_status tv_ablation_run(struct thaw_cl *cl, struct tv_ablation *s,
-                                 struct thaw_error *err);
+enum thaw_status tv_ablation_run(struct thaw_cl *cl, struct tv_ablation *s, struct thaw_error *err);
 
 /* Step ice by `steps` in calls of `per_call` on either path, timing the
  * stepping alone (ms may be NULL); the device copy is read back into ice. */
 enum thaw_status tv_run(struct thaw_cl *cl, struct thaw_ice *ice,
-                        const struct thaw_thermal_params *p, int steps, int per_call,
-                        struct thaw_thermal_totals *tot, double *ms, struct thaw_error *err);
+			const struct thaw_thermal_params *p, int steps, int per_call,
+			struct thaw_thermal_totals *tot, double *ms, struct thaw_error *err);
 
 /* 1 if every T, E, water of ice and every total is finite. */
 int tv_finite(const struct thaw_ice *ice, const struct thaw_thermal_totals *t);

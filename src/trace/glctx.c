@@ -58,13 +58,13 @@ static EGLDisplay open_display(const char *client_ext)
 enum thaw_status thaw_gl_create(struct thaw_gl **out, struct thaw_error *err)
 {
 	static const EGLint attribs[] = {
-	    EGL_CONTEXT_MAJOR_VERSION,
-	    4,
-	    EGL_CONTEXT_MINOR_VERSION,
-	    5,
-	    EGL_CONTEXT_OPENGL_PROFILE_MASK,
-	    EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
-	    EGL_NONE,
+		EGL_CONTEXT_MAJOR_VERSION,
+		4,
+		EGL_CONTEXT_MINOR_VERSION,
+		5,
+		EGL_CONTEXT_OPENGL_PROFILE_MASK,
+		EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+		EGL_NONE,
 	};
 	enum thaw_status st;
 	const char *client_ext, *dpy_ext;
@@ -164,7 +164,7 @@ enum thaw_status thaw_gl_buffer_create(struct thaw_gl *gl, size_t size, int pers
 				       struct thaw_gl_buffer *out, struct thaw_error *err)
 {
 	const GLbitfield map_flags =
-	    GL_MAP_PERSISTENT_BIT | GL_MAP_COHERENT_BIT | GL_MAP_WRITE_BIT | GL_MAP_READ_BIT;
+		GL_MAP_PERSISTENT_BIT | GL_MAP_COHERENT_BIT | GL_MAP_WRITE_BIT | GL_MAP_READ_BIT;
 	enum thaw_status st;
 	GLuint name = 0;
 

@@ -218,10 +218,10 @@ static inline void fx_build_bvh(struct fx_mesh *m)
 static inline struct thaw_trace_frame fx_frame(const struct fx_mesh *m)
 {
 	struct thaw_trace_frame f = {
-	    .verts_host = m->v,
-	    .nodes_host = m->nodes,
-	    .tri_count = m->tri_count,
-	    .node_count = m->node_count,
+		.verts_host = m->v,
+		.nodes_host = m->nodes,
+		.tri_count = m->tri_count,
+		.node_count = m->node_count,
 	};
 	return f;
 }

@@ -225,10 +225,10 @@ enum thaw_status thaw_trace_gl_render(struct thaw_trace_gl *t, const struct thaw
 		return st;
 	if ((st = thaw_trace_check_sphere_counts(f->sphere_count, f->sphere_node_count, err)))
 		return st;
-	if ((st =
-		 pick_buffer(t, f->spheres,
-			     (size_t)f->sphere_count * THAW_TRACE_FLOATS_PER_SPHERE * sizeof(float),
-			     "water sphere", &spheres, err)))
+	if ((st = pick_buffer(t, f->spheres,
+			      (size_t)f->sphere_count * THAW_TRACE_FLOATS_PER_SPHERE *
+				      sizeof(float),
+			      "water sphere", &spheres, err)))
 		return st;
 	if ((st = pick_buffer(t, f->sphere_nodes,
 			      (size_t)f->sphere_node_count * sizeof(struct thaw_trace_node),

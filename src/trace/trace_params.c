@@ -11,7 +11,7 @@
 
 #include "shared/kfn.h"
 
-#define PI_F	 3.14159265358979f
+#define PI_F 3.14159265358979f
 
 static void put3(float dst[4], thaw_f3 v, float w)
 {

@@ -299,7 +299,7 @@ static thaw_f3 direct(const struct ctx *c, thaw_f3 p, thaw_f3 n, thaw_f3 nf, tha
 		thaw_f3 h = thaw_f3_normalize(thaw_f3_sub(l, d));
 		float spec = P->shade[0] * powf(fmaxf(thaw_f3_dot(n, h), 0.0f), P->shade[1]);
 		thaw_f3 lit =
-		    thaw_f3_add(thaw_f3_scale(albedo, ndl), thaw_f3_make(spec, spec, spec));
+			thaw_f3_add(thaw_f3_scale(albedo, ndl), thaw_f3_make(spec, spec, spec));
 		col = thaw_f3_add(col, mul(thaw_f3_scale(v3(P->light_col[i]), vis), lit));
 	}
 	return col;
@@ -386,7 +386,7 @@ static thaw_f3 trace(const struct ctx *c, thaw_f3 o, thaw_f3 d)
 			thaw_f3 p = thaw_f3_add(r.o, thaw_f3_scale(r.d, tf));
 			thaw_f3 n = thaw_f3_make(0.0f, r.d.y < 0.0f ? 1.0f : -1.0f, 0.0f);
 			color = thaw_f3_add(
-			    color, thaw_f3_scale(direct(c, p, n, n, r.d, checker(c, p)), r.w));
+				color, thaw_f3_scale(direct(c, p, n, n, r.d, checker(c, p)), r.w));
 			continue;
 		}
 		if (tri < 0 && sph < 0) {
@@ -403,7 +403,7 @@ static thaw_f3 trace(const struct ctx *c, thaw_f3 o, thaw_f3 d)
 		if (sph >= 0) {
 			const float *sp_c = c->s + 4 * (size_t)sph;
 			thaw_f3 ng = thaw_f3_normalize(
-			    thaw_f3_sub(p, thaw_f3_make(sp_c[0], sp_c[1], sp_c[2])));
+				thaw_f3_sub(p, thaw_f3_make(sp_c[0], sp_c[1], sp_c[2])));
 			int inside = thaw_f3_dot(r.d, ng) > 0.0f; /* leaving this sphere */
 			nf = inside ? thaw_f3_scale(ng, -1.0f) : ng;
 			n = nf;
@@ -414,15 +414,15 @@ static thaw_f3 trace(const struct ctx *c, thaw_f3 o, thaw_f3 d)
 			clear = 1;
 		} else {
 			thaw_f3 p0 = vert_pos(c, tri, 0);
-			thaw_f3 ng =
-			    thaw_f3_normalize(thaw_f3_cross(thaw_f3_sub(vert_pos(c, tri, 1), p0),
-							    thaw_f3_sub(vert_pos(c, tri, 2), p0)));
+			thaw_f3 ng = thaw_f3_normalize(
+				thaw_f3_cross(thaw_f3_sub(vert_pos(c, tri, 1), p0),
+					      thaw_f3_sub(vert_pos(c, tri, 2), p0)));
 			int inside = thaw_f3_dot(r.d, ng) > 0.0f;
 			nf = inside ? thaw_f3_scale(ng, -1.0f) : ng;
-			n = thaw_f3_add(
-			    thaw_f3_add(thaw_f3_scale(vert_nrm(c, tri, 0), 1.0f - uv[0] - uv[1]),
-					thaw_f3_scale(vert_nrm(c, tri, 1), uv[0])),
-			    thaw_f3_scale(vert_nrm(c, tri, 2), uv[1]));
+			n = thaw_f3_add(thaw_f3_add(thaw_f3_scale(vert_nrm(c, tri, 0),
+								  1.0f - uv[0] - uv[1]),
+						    thaw_f3_scale(vert_nrm(c, tri, 1), uv[0])),
+					thaw_f3_scale(vert_nrm(c, tri, 2), uv[1]));
 			n = inside ? thaw_f3_scale(n, -1.0f) : n;
 			n = thaw_f3_dot(n, r.d) < 0.0f ? thaw_f3_normalize(n) : nf;
 			albedo = v3(P->ice);
@@ -500,12 +500,12 @@ static enum thaw_status setup(const struct thaw_scene *scene, const struct thaw_
 				      "trace: %u water spheres but no host spheres/nodes",
 				      f->sphere_count);
 	*c = (struct ctx){
-	    .p = p,
-	    .v = f->verts_host,
-	    .nodes = f->nodes_host,
-	    .s = f->spheres_host,
-	    .snodes = f->sphere_nodes_host,
-	    .water = f->sphere_count > 0,
+		.p = p,
+		.v = f->verts_host,
+		.nodes = f->nodes_host,
+		.s = f->spheres_host,
+		.snodes = f->sphere_nodes_host,
+		.water = f->sphere_count > 0,
 	};
 	return THAW_OK;
 }
@@ -531,7 +531,7 @@ enum thaw_status thaw_trace_ref_render(const struct thaw_scene *scene,
 			float sx = 2.0f * ((float)x + 0.5f) / (float)w - 1.0f;
 			float sy = 1.0f - 2.0f * ((float)y + 0.5f) / (float)h;
 			thaw_f3 d = thaw_f3_normalize(thaw_f3_add(
-			    thaw_f3_add(cw, thaw_f3_scale(cu, sx)), thaw_f3_scale(cv, sy)));
+				thaw_f3_add(cw, thaw_f3_scale(cu, sx)), thaw_f3_scale(cv, sy)));
 			thaw_f3 col = trace(&c, eye, d);
 			uint8_t *o = rgb + 3 * ((size_t)y * w + x);
 			o[0] = encode(col.x);

@@ -15,7 +15,7 @@
  * to float, so off the grid by about 1e-7 of k.  Both limits sit far below
  * anything that would move a cell, far above rounding. */
 #define H_REL_TOL 1e-6
-#define GRID_TOL 1e-3
+#define GRID_TOL  1e-3
 
 /* Where part q's cell (0, 0, 0) lands on the merged lattice, whose corner
  * is cell lo (in multiples of h from the world origin). */
@@ -26,25 +26,27 @@ static void part_offset(const struct thaw_ice *q, double h, const int64_t lo[3],
 }
 
 enum thaw_status thaw_ice_merge(struct thaw_ice *const *parts, int n, struct thaw_ice **out,
-                                struct thaw_error *err)
+				struct thaw_error *err)
 {
 	*out = NULL;
 	if (n < 1 || !parts)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL, "nothing to merge");
 	const double h = parts[0]->h;
-	int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
+	int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX},
+		hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
 	for (int p = 0; p < n; p++) {
 		const struct thaw_ice *q = parts[p];
 		if (!q || fabs(q->h - h) > H_REL_TOL * h)
 			return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "h",
-			                      "part %d has h = %g m, part 0 has %g m", p,
-			                      q ? q->h : 0.0, h);
+					      "part %d has h = %g m, part 0 has %g m", p,
+					      q ? q->h : 0.0, h);
 		for (int a = 0; a < 3; a++) {
 			double g = q->origin[a] / h;
 			if (fabs(g - nearbyint(g)) > GRID_TOL)
 				return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "snap",
-				                      "part %d's origin is off the h grid (voxelize with snap = 1)",
-				                      p);
+						      "part %d's origin is off the h grid "
+						      "(voxelize with snap = 1)",
+						      p);
 			int64_t k = (int64_t)nearbyint(g);
 			lo[a] = k < lo[a] ? k : lo[a];
 			hi[a] = k + q->dims[a] > hi[a] ? k + q->dims[a] : hi[a];
@@ -54,14 +56,14 @@ enum thaw_status thaw_ice_merge(struct thaw_ice *const *parts, int n, struct tha
 	for (int a = 0; a < 3; a++) {
 		if (hi[a] - lo[a] > MAX_DIM)
 			return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-			                      "merged lattice would be %lld cells along axis %d",
-			                      (long long)(hi[a] - lo[a]), a);
+					      "merged lattice would be %lld cells along axis %d",
+					      (long long)(hi[a] - lo[a]), a);
 		dims[a] = (int32_t)(hi[a] - lo[a]);
 	}
 	size_t cells = (size_t)dims[0] * dims[1] * dims[2];
 	if (cells > MAX_CELLS)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		                      "merged lattice of %zu cells is above %u", cells, MAX_CELLS);
+				      "merged lattice of %zu cells is above %u", cells, MAX_CELLS);
 
 	struct thaw_ice *m = calloc(1, sizeof(*m));
 	if (!m)
@@ -86,7 +88,8 @@ enum thaw_status thaw_ice_merge(struct thaw_ice *const *parts, int n, struct tha
 		for (uint32_t i = 0; i < q->count; i++) {
 			const int32_t *c = q->ijk + 3 * (size_t)i;
 			size_t g = (size_t)(c[0] + off[0]) +
-			           (size_t)dims[0] * ((size_t)(c[1] + off[1]) + (size_t)dims[1] * (c[2] + off[2]));
+				   (size_t)dims[0] * ((size_t)(c[1] + off[1]) +
+						      (size_t)dims[1] * (c[2] + off[2]));
 			if (m->cell[g] == THAW_NBR_NONE)
 				m->cell[g] = (int32_t)count++;
 		}
@@ -110,8 +113,9 @@ enum thaw_status thaw_ice_merge(struct thaw_ice *const *parts, int n, struct tha
 		for (uint32_t i = 0; i < q->count; i++) {
 			const int32_t *c = q->ijk + 3 * (size_t)i;
 			int32_t g3[3] = {(int32_t)(c[0] + off[0]), (int32_t)(c[1] + off[1]),
-			                 (int32_t)(c[2] + off[2])};
-			size_t g = (size_t)g3[0] + (size_t)dims[0] * ((size_t)g3[1] + (size_t)dims[1] * g3[2]);
+					 (int32_t)(c[2] + off[2])};
+			size_t g = (size_t)g3[0] +
+				   (size_t)dims[0] * ((size_t)g3[1] + (size_t)dims[1] * g3[2]);
 			/* Claimed in the same order as above, so the owner is next. */
 			if (m->cell[g] != (int32_t)next)
 				continue;

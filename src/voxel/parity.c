@@ -70,8 +70,8 @@ static int64_t floor_div(int64_t a, int64_t b)
 }
 
 /* Every crossing of triangle t with the rows. */
-static int scan_triangle(const struct thaw_mesh *m, const struct lattice *L, int axis,
-                         uint32_t t, struct crossings *out)
+static int scan_triangle(const struct thaw_mesh *m, const struct lattice *L, int axis, uint32_t t,
+			 struct crossings *out)
 {
 	const int b = (axis + 1) % 3, c = (axis + 2) % 3;
 	int64_t q[3][2];
@@ -116,7 +116,8 @@ static int scan_triangle(const struct thaw_mesh *m, const struct lattice *L, int
 			    !left_of(q[0], q[1], p, w2))
 				continue;
 			double tt = ((double)w0 * along[0] + (double)w1 * along[1] +
-			             (double)w2 * along[2]) / (double)area;
+				     (double)w2 * along[2]) /
+				    (double)area;
 			if (push(out, (uint32_t)(jb + (int64_t)L->n[b] * jc), (float)tt))
 				return -1;
 		}
@@ -133,7 +134,7 @@ static int cmp_crossing(const void *a, const void *b)
 }
 
 enum thaw_status voxel_parity(const struct thaw_mesh *m, const struct lattice *L, int axis,
-                              uint8_t *inside, uint32_t *odd_rows, struct thaw_error *err)
+			      uint8_t *inside, uint32_t *odd_rows, struct thaw_error *err)
 {
 	const int b = (axis + 1) % 3, c = (axis + 2) % 3;
 	struct crossings cr = {0};
@@ -143,7 +144,7 @@ enum thaw_status voxel_parity(const struct thaw_mesh *m, const struct lattice *L
 		if (scan_triangle(m, L, axis, t, &cr)) {
 			free(cr.v);
 			return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
-			                      "out of memory scanning rows");
+					      "out of memory scanning rows");
 		}
 	qsort(cr.v, cr.n, sizeof(*cr.v), cmp_crossing);
 
@@ -152,7 +153,8 @@ enum thaw_status voxel_parity(const struct thaw_mesh *m, const struct lattice *L
 		while (e < cr.n && cr.v[e].row == cr.v[s].row)
 			e++;
 		uint32_t row = cr.v[s].row;
-		int32_t jb = (int32_t)(row % (uint32_t)L->n[b]), jc = (int32_t)(row / (uint32_t)L->n[b]);
+		int32_t jb = (int32_t)(row % (uint32_t)L->n[b]),
+			jc = (int32_t)(row / (uint32_t)L->n[b]);
 		odd += (e - s) & 1;
 		/* Walk the cells, flipping at each crossing passed; an odd row
 		 * stays "inside" to the lattice's end, as the plain rule says. */

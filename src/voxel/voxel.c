@@ -14,7 +14,7 @@
 #include "voxel_internal.h"
 
 _Static_assert(MAX_DIM == THAW_VOXEL_MAX_DIM && MAX_CELLS == THAW_VOXEL_MAX_CELLS,
-               "voxel.h states the lattice limits");
+	       "voxel.h states the lattice limits");
 /* Rows run along this axis.  Along y (up), the bunny's open base lets plain
  * parity leak whole columns (see docs/voxelization.md). */
 #define PARITY_AXIS 1
@@ -61,7 +61,8 @@ void thaw_ice_update_neighbours(struct thaw_ice *ice)
 			if (!ice->alive[p] || q[k / 2] < 0 || q[k / 2] >= ice->dims[k / 2])
 				continue;
 			int32_t o = ice->cell[(size_t)q[0] +
-			                      (size_t)ice->dims[0] * ((size_t)q[1] + (size_t)ice->dims[1] * q[2])];
+					      (size_t)ice->dims[0] *
+						      ((size_t)q[1] + (size_t)ice->dims[1] * q[2])];
 			if (o >= 0 && ice->alive[o])
 				nb[k] = o;
 		}
@@ -71,7 +72,7 @@ void thaw_ice_update_neighbours(struct thaw_ice *ice)
 
 /* An ice body of `count` particles on lattice L, every array allocated. */
 static struct thaw_ice *ice_alloc(const int32_t dims[3], const float origin[3], float h,
-                                  uint32_t count)
+				  uint32_t count)
 {
 	struct thaw_ice *ice = calloc(1, sizeof(*ice));
 	if (!ice)
@@ -102,23 +103,25 @@ static struct thaw_ice *ice_alloc(const int32_t dims[3], const float origin[3], 
 }
 
 enum thaw_status thaw_ice_from_cells(const int32_t dims[3], const float origin[3], float h,
-                                     const uint8_t *fill, float temperature, struct thaw_ice **out,
-                                     struct thaw_error *err)
+				     const uint8_t *fill, float temperature, struct thaw_ice **out,
+				     struct thaw_error *err)
 {
 	size_t cells = (size_t)dims[0] * dims[1] * dims[2];
 	uint32_t count = 0;
 	for (size_t c = 0; c < cells; c++)
 		count += !fill || fill[c];
-	struct thaw_ice *ice = ice_alloc(dims, origin ? origin : (const float[3]){0, 0, 0}, h, count);
+	struct thaw_ice *ice =
+		ice_alloc(dims, origin ? origin : (const float[3]){0, 0, 0}, h, count);
 	if (!ice)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
-		                      "out of memory for %u particles", count);
+				      "out of memory for %u particles", count);
 	/* Particles in cell order, x fastest: the order every stage expects. */
 	uint32_t p = 0;
 	for (int32_t k = 0; k < dims[2]; k++)
 		for (int32_t j = 0; j < dims[1]; j++)
 			for (int32_t i = 0; i < dims[0]; i++) {
-				size_t c = (size_t)i + (size_t)dims[0] * ((size_t)j + (size_t)dims[1] * k);
+				size_t c = (size_t)i +
+					   (size_t)dims[0] * ((size_t)j + (size_t)dims[1] * k);
 				if (fill && !fill[c])
 					continue;
 				ice->cell[c] = (int32_t)p;
@@ -135,8 +138,8 @@ enum thaw_status thaw_ice_from_cells(const int32_t dims[3], const float origin[3
 }
 
 static enum thaw_status make_lattice(const struct thaw_mesh_report *r,
-                                     const struct thaw_voxel_desc *d, struct lattice *L,
-                                     float origin[3], float *h_out, struct thaw_error *err)
+				     const struct thaw_voxel_desc *d, struct lattice *L,
+				     float origin[3], float *h_out, struct thaw_error *err)
 {
 	double size[3], longest = 0.0;
 	for (int a = 0; a < 3; a++) {
@@ -145,17 +148,20 @@ static enum thaw_status make_lattice(const struct thaw_mesh_report *r,
 	}
 	if (!(longest > 0.0))
 		return thaw_error_set(err, THAW_ERR_MODEL, NULL, 0, 0, NULL,
-		                      "mesh is a single point; nothing to voxelize");
+				      "mesh is a single point; nothing to voxelize");
 	int res = d->resolution ? d->resolution : THAW_VOXEL_RESOLUTION;
 	if (d->h == 0.0f && (res < 1 || res > MAX_DIM - 2 * THAW_VOXEL_MARGIN))
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "resolution",
-		                      "must be in [1, %d], got %d", MAX_DIM - 2 * THAW_VOXEL_MARGIN, res);
+				      "must be in [1, %d], got %d", MAX_DIM - 2 * THAW_VOXEL_MARGIN,
+				      res);
 	if (!(d->h >= 0.0f) || !isfinite(d->h))
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "h",
-		                      "must be > 0 m (or 0 for longest side / resolution), got %g", d->h);
+				      "must be > 0 m (or 0 for longest side / resolution), got %g",
+				      d->h);
 	float h = d->h > 0.0f ? d->h : (float)(longest / res);
 	if (!(h > 0.0f))
-		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "h", "voxel size underflows");
+		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "h",
+				      "voxel size underflows");
 
 	for (int a = 0; a < 3; a++) {
 		double lo, n;
@@ -174,23 +180,23 @@ static enum thaw_status make_lattice(const struct thaw_mesh_report *r,
 		}
 		if (n > MAX_DIM)
 			return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "h",
-			                      "lattice would be %.0f cells along axis %d (max %d)", n,
-			                      a, MAX_DIM);
+					      "lattice would be %.0f cells along axis %d (max %d)",
+					      n, a, MAX_DIM);
 		L->n[a] = (int32_t)n;
 		L->o[a] = origin[a];
 	}
 	if ((double)L->n[0] * L->n[1] * L->n[2] > MAX_CELLS)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "h",
-		                      "lattice of %d x %d x %d cells is above %u", L->n[0], L->n[1],
-		                      L->n[2], MAX_CELLS);
+				      "lattice of %d x %d x %d cells is above %u", L->n[0], L->n[1],
+				      L->n[2], MAX_CELLS);
 	L->h = h;
 	*h_out = h;
 	return THAW_OK;
 }
 
 enum thaw_status thaw_voxel_lattice(const struct thaw_mesh_report *r,
-                                    const struct thaw_voxel_desc *desc, int32_t dims[3],
-                                    float origin[3], float *h, struct thaw_error *err)
+				    const struct thaw_voxel_desc *desc, int32_t dims[3],
+				    float origin[3], float *h, struct thaw_error *err)
 {
 	static const struct thaw_voxel_desc zero;
 	struct lattice L;
@@ -215,17 +221,17 @@ static enum thaw_status check_mesh(const struct thaw_mesh *m, struct thaw_error 
 	for (size_t i = 0; i < 3 * (size_t)m->triangle_count; i++)
 		if (m->indices[i] >= m->vertex_count)
 			return thaw_error_set(err, THAW_ERR_MODEL, NULL, 0, 0, NULL,
-			                      "triangle %zu uses vertex %u of %u", i / 3,
-			                      m->indices[i], m->vertex_count);
+					      "triangle %zu uses vertex %u of %u", i / 3,
+					      m->indices[i], m->vertex_count);
 	for (size_t i = 0; i < 3 * (size_t)m->vertex_count; i++)
 		if (!isfinite(m->positions[i]))
 			return thaw_error_set(err, THAW_ERR_MODEL, NULL, 0, 0, NULL,
-			                      "vertex %zu is not finite", i / 3);
+					      "vertex %zu is not finite", i / 3);
 	return THAW_OK;
 }
 
 enum thaw_status thaw_voxelize(const struct thaw_mesh *mesh, const struct thaw_voxel_desc *desc,
-                               struct thaw_ice **out, struct thaw_error *err)
+			       struct thaw_ice **out, struct thaw_error *err)
 {
 	static const struct thaw_voxel_desc zero;
 	const struct thaw_voxel_desc *d = desc ? desc : &zero;
@@ -242,7 +248,7 @@ enum thaw_status thaw_voxelize(const struct thaw_mesh *mesh, const struct thaw_v
 		return s;
 	if ((unsigned)d->method > THAW_VOXEL_WINDING)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "method",
-		                      "unknown voxelization method %d", (int)d->method);
+				      "unknown voxelization method %d", (int)d->method);
 	enum thaw_voxel_method method = d->method;
 	if (method == THAW_VOXEL_AUTO)
 		method = rep.closed ? THAW_VOXEL_PARITY : THAW_VOXEL_WINDING;
@@ -251,14 +257,14 @@ enum thaw_status thaw_voxelize(const struct thaw_mesh *mesh, const struct thaw_v
 	uint8_t *inside = calloc(cells, 1);
 	if (!inside)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
-		                      "out of memory for %zu cells", cells);
+				      "out of memory for %zu cells", cells);
 	double t0 = thaw_now_ms();
 	uint32_t odd = 0;
 	if (method == THAW_VOXEL_PARITY)
 		s = voxel_parity(mesh, &L, PARITY_AXIS, inside, &odd, err);
 	else
 		s = voxel_winding(mesh, &L, rep.bmin, rep.bmax, rep.volume < 0.0 ? -1.0 : 1.0,
-		                  inside, err);
+				  inside, err);
 	if (s)
 		goto err_inside;
 
@@ -267,8 +273,8 @@ enum thaw_status thaw_voxelize(const struct thaw_mesh *mesh, const struct thaw_v
 		count += inside[c];
 	if (!count) {
 		s = thaw_error_set(err, THAW_ERR_MODEL, NULL, 0, 0, NULL,
-		                   "no cell centre is inside the mesh (h = %g m, %s)", h,
-		                   thaw_voxel_method_name(method));
+				   "no cell centre is inside the mesh (h = %g m, %s)", h,
+				   thaw_voxel_method_name(method));
 		goto err_inside;
 	}
 	struct thaw_ice *ice = NULL;
@@ -277,8 +283,8 @@ enum thaw_status thaw_voxelize(const struct thaw_mesh *mesh, const struct thaw_v
 		goto err_inside;
 	ice->method = method;
 	thaw_log_verbose("voxel: %u particles on %d x %d x %d, h = %g m, %s, %.1f ms, %u odd rows",
-	                 count, L.n[0], L.n[1], L.n[2], h, thaw_voxel_method_name(method),
-	                 thaw_now_ms() - t0, odd);
+			 count, L.n[0], L.n[1], L.n[2], h, thaw_voxel_method_name(method),
+			 thaw_now_ms() - t0, odd);
 	free(inside);
 	*out = ice;
 	return THAW_OK;

@@ -17,12 +17,12 @@
 
 struct bench {
 	const char *name, *file; /* file NULL: the unit cube */
-	int res[6];              /* 0 ends the list */
-	long thesis[3];          /* thesis counts to match, 0 = none */
+	int res[6];		 /* 0 ends the list */
+	long thesis[3];		 /* thesis counts to match, 0 = none */
 };
 
 static struct thaw_mesh *get_mesh(const char *dir, const struct bench *b,
-                                  struct thaw_mesh_report *r, double *ms)
+				  struct thaw_mesh_report *r, double *ms)
 {
 	struct thaw_error err = {0};
 	struct thaw_mesh *m = NULL;
@@ -45,7 +45,7 @@ static struct thaw_mesh *get_mesh(const char *dir, const struct bench *b,
 }
 
 static long run(const struct thaw_mesh *m, struct thaw_voxel_desc d, struct thaw_ice **keep,
-                double *ms)
+		double *ms)
 {
 	struct thaw_error err = {0};
 	struct thaw_ice *ice = NULL;
@@ -69,7 +69,9 @@ int main(int argc, char **argv)
 		/* The cube's 13248 = 24 x 24 x 23 is a tie, not a size: see the docs. */
 		{"cube", NULL, {24, 32, 0}, {0}},
 		/* Experiment 1 at 16^3, 32^3, 64^3 (Table 5.1 has the 32^3 one). */
-		{"sphere", "uv_sphere_triangulated.obj", {12, 16, 24, 32, 48, 64},
+		{"sphere",
+		 "uv_sphere_triangulated.obj",
+		 {12, 16, 24, 32, 48, 64},
 		 {1089, 7399, 54057}},
 		{"bunny", "bun_zipper.ply", {48, 64, 0}, {22795}},
 		{"dragon", "dragon.ply", {48, 64, 0}, {53351}},
@@ -92,16 +94,18 @@ int main(int argc, char **argv)
 			for (int meth = THAW_VOXEL_PARITY; meth <= THAW_VOXEL_WINDING; meth++) {
 				struct thaw_ice *ice = NULL;
 				double ms;
-				long n = run(m, (struct thaw_voxel_desc){.resolution = b->res[k],
-				                                         .method = meth}, &ice, &ms);
+				long n = run(m,
+					     (struct thaw_voxel_desc){.resolution = b->res[k],
+								      .method = meth},
+					     &ice, &ms);
 				if (n < 0) {
 					fails++;
 					continue;
 				}
 				double vh = r.volume / ((double)ice->h * ice->h * ice->h);
-				printf("| %s | %d | %s | %dx%dx%d | %ld | %.0f | %.4f | %.1f |\n", b->name,
-				       b->res[k], thaw_voxel_method_name(ice->method), ice->dims[0],
-				       ice->dims[1], ice->dims[2], n, vh, n / vh, ms);
+				printf("| %s | %d | %s | %dx%dx%d | %ld | %.0f | %.4f | %.1f |\n",
+				       b->name, b->res[k], thaw_voxel_method_name(ice->method),
+				       ice->dims[0], ice->dims[1], ice->dims[2], n, vh, n / vh, ms);
 				thaw_ice_free(ice);
 			}
 		}

@@ -12,7 +12,7 @@
 
 /* Lattice limits: parity.c's integer grid needs at most 2^12 cells a side;
  * 2^27 cells are 640 MiB of cell[] and mask. */
-#define MAX_DIM 4096
+#define MAX_DIM	  4096
 #define MAX_CELLS (1u << 27)
 
 /* Cell (i, j, k) has centre o + (ijk + 0.5) h; o and h are the float values
@@ -34,20 +34,20 @@ static inline size_t lattice_index(const struct lattice *L, int32_t i, int32_t j
  * gets the number of rows that cross the surface an odd number of times,
  * which a closed mesh never has.  THAW_ERR_NOMEM only. */
 enum thaw_status voxel_parity(const struct thaw_mesh *m, const struct lattice *L, int axis,
-                              uint8_t *inside, uint32_t *odd_rows, struct thaw_error *err);
+			      uint8_t *inside, uint32_t *odd_rows, struct thaw_error *err);
 
 /* Generalized winding number (Jacobson et al. 2013) at every cell centre
  * inside the box [lo, hi]; inside[cell] = 1 where sign * w > 0.5.  Cells
  * outside the box are left alone.  THAW_ERR_NOMEM only. */
 enum thaw_status voxel_winding(const struct thaw_mesh *m, const struct lattice *L,
-                               const float lo[3], const float hi[3], double sign,
-                               uint8_t *inside, struct thaw_error *err);
+			       const float lo[3], const float hi[3], double sign, uint8_t *inside,
+			       struct thaw_error *err);
 
 /* The winding-number evaluator on its own (tests compare the far-field
  * approximation with the exact sum). */
 struct winding_tree;
 enum thaw_status winding_tree_build(const struct thaw_mesh *m, struct winding_tree **out,
-                                    struct thaw_error *err);
+				    struct thaw_error *err);
 /* Far-field approximated w at p. */
 double winding_tree_eval(const struct winding_tree *t, const double p[3]);
 /* Exact w at p: the solid-angle sum over every triangle. */

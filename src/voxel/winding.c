@@ -33,22 +33,22 @@ static const double pi = 3.14159265358979323846;
  * w then stayed below 0.05 at thousands of random points on the test
  * models (mean 0.004), and w is 0 or 1 away from holes, so only cells whose
  * w is within that of 1/2 -- near a hole -- can go the other way. */
-#define BETA 2.0
+#define BETA	    2.0
 #define MAX_THREADS 16
 
 struct wnode {
-	double c[3];     /* area-weighted centroid of its triangles, m */
-	double n[3];     /* sum of their area vectors, m^2 */
-	double m[9];     /* sum of area * (centroid - c) n^T, row-major, m^3 */
-	double r;        /* all their vertices lie within r of c, m */
-	uint32_t first;  /* leaf: first triangle; inner: left child (right = first + 1) */
-	uint32_t count;  /* leaf: triangle count; inner: 0 */
+	double c[3];	/* area-weighted centroid of its triangles, m */
+	double n[3];	/* sum of their area vectors, m^2 */
+	double m[9];	/* sum of area * (centroid - c) n^T, row-major, m^3 */
+	double r;	/* all their vertices lie within r of c, m */
+	uint32_t first; /* leaf: first triangle; inner: left child (right = first + 1) */
+	uint32_t count; /* leaf: triangle count; inner: 0 */
 };
 
 struct winding_tree {
 	struct wnode *node;
 	uint32_t nodes;
-	double *tri;     /* 9 per triangle, in leaf order */
+	double *tri; /* 9 per triangle, in leaf order */
 };
 
 /* Solid angle of triangle (a, b, c) seen from the origin (Van Oosterom and
@@ -60,7 +60,7 @@ static double solid_angle(const double *a, const double *b, const double *c)
 	double lb = sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
 	double lc = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
 	double det = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
-	             a[2] * (b[0] * c[1] - b[1] * c[0]);
+		     a[2] * (b[0] * c[1] - b[1] * c[0]);
 	double ab = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 	double ac = a[0] * c[0] + a[1] * c[1] + a[2] * c[2];
 	double bc = b[0] * c[0] + b[1] * c[1] + b[2] * c[2];
@@ -85,7 +85,8 @@ double winding_exact(const struct thaw_mesh *m, const double p[3])
 		double v[9];
 		for (int k = 0; k < 3; k++)
 			for (int a = 0; a < 3; a++)
-				v[3 * k + a] = m->positions[3 * (size_t)m->indices[3 * (size_t)t + k] + a];
+				v[3 * k + a] =
+					m->positions[3 * (size_t)m->indices[3 * (size_t)t + k] + a];
 		sum += tri_solid_angle(v, p);
 	}
 	return sum / (4.0 * pi);
@@ -95,7 +96,7 @@ struct build {
 	const struct thaw_mesh *m;
 	struct winding_tree *t;
 	uint32_t *perm;
-	float *key;      /* 3 per triangle: centroid */
+	float *key; /* 3 per triangle: centroid */
 };
 
 #define KEY(i) (B->key[3 * (size_t)B->perm[i] + axis])
@@ -156,8 +157,9 @@ static double leaf_moments(struct build *B, struct wnode *nd, double bmin[3], do
 			u[a] = v[3 + a] - v[a];
 			w[a] = v[6 + a] - v[a];
 		}
-		double an[3] = {0.5 * (u[1] * w[2] - u[2] * w[1]), 0.5 * (u[2] * w[0] - u[0] * w[2]),
-		                0.5 * (u[0] * w[1] - u[1] * w[0])};
+		double an[3] = {0.5 * (u[1] * w[2] - u[2] * w[1]),
+				0.5 * (u[2] * w[0] - u[0] * w[2]),
+				0.5 * (u[0] * w[1] - u[1] * w[0])};
 		double area = sqrt(an[0] * an[0] + an[1] * an[1] + an[2] * an[2]);
 		wsum += area;
 		for (int a = 0; a < 3; a++) {
@@ -183,8 +185,9 @@ static double leaf_moments(struct build *B, struct wnode *nd, double bmin[3], do
 			d[a] = (v[a] + v[3 + a] + v[6 + a]) / 3.0 - nd->c[a];
 		}
 		/* area * n = half the cross product */
-		double an[3] = {0.5 * (u[1] * w[2] - u[2] * w[1]), 0.5 * (u[2] * w[0] - u[0] * w[2]),
-		                0.5 * (u[0] * w[1] - u[1] * w[0])};
+		double an[3] = {0.5 * (u[1] * w[2] - u[2] * w[1]),
+				0.5 * (u[2] * w[0] - u[0] * w[2]),
+				0.5 * (u[0] * w[1] - u[1] * w[0])};
 		for (int a = 0; a < 3; a++)
 			for (int b = 0; b < 3; b++)
 				nd->m[3 * a + b] += d[a] * an[b];
@@ -196,7 +199,7 @@ static double leaf_moments(struct build *B, struct wnode *nd, double bmin[3], do
 /* Build node `id` over perm[lo, hi); returns its area (for the parent's
  * centroid) and its box. */
 static double build_node(struct build *B, uint32_t id, uint32_t lo, uint32_t hi, double bmin[3],
-                         double bmax[3])
+			 double bmax[3])
 {
 	struct wnode *nd = &B->t->node[id];
 	if (hi - lo <= LEAF_TRIS) {
@@ -237,7 +240,7 @@ static double build_node(struct build *B, uint32_t id, uint32_t lo, uint32_t hi,
 	for (int a = 0; a < 3; a++) {
 		nd->n[a] = l->n[a] + r->n[a];
 		nd->c[a] = al + ar > 0.0 ? (al * l->c[a] + ar * r->c[a]) / (al + ar)
-		                         : 0.5 * (l->c[a] + r->c[a]);
+					 : 0.5 * (l->c[a] + r->c[a]);
 		bmin[a] = fmin(lmin[a], rmin[a]);
 		bmax[a] = fmax(lmax[a], rmax[a]);
 	}
@@ -245,13 +248,13 @@ static double build_node(struct build *B, uint32_t id, uint32_t lo, uint32_t hi,
 	for (int a = 0; a < 3; a++)
 		for (int b = 0; b < 3; b++)
 			nd->m[3 * a + b] = l->m[3 * a + b] + (l->c[a] - nd->c[a]) * l->n[b] +
-			                   r->m[3 * a + b] + (r->c[a] - nd->c[a]) * r->n[b];
+					   r->m[3 * a + b] + (r->c[a] - nd->c[a]) * r->n[b];
 	nd->r = box_radius(nd->c, bmin, bmax);
 	return al + ar;
 }
 
 enum thaw_status winding_tree_build(const struct thaw_mesh *m, struct winding_tree **out,
-                                    struct thaw_error *err)
+				    struct thaw_error *err)
 {
 	uint32_t nt = m->triangle_count;
 	struct build B = {.m = m};
@@ -290,7 +293,7 @@ err_nomem:
 	free(B.key);
 	winding_tree_free(t);
 	return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
-	                      "out of memory building the winding-number tree");
+			      "out of memory building the winding-number tree");
 }
 
 void winding_tree_free(struct winding_tree *t)
@@ -319,8 +322,8 @@ double winding_tree_eval(const struct winding_tree *t, const double p[3])
 			const double *M = nd->m;
 			double r1 = sqrt(d2), r3 = d2 * r1;
 			double dMd = d[0] * (M[0] * d[0] + M[1] * d[1] + M[2] * d[2]) +
-			             d[1] * (M[3] * d[0] + M[4] * d[1] + M[5] * d[2]) +
-			             d[2] * (M[6] * d[0] + M[7] * d[1] + M[8] * d[2]);
+				     d[1] * (M[3] * d[0] + M[4] * d[1] + M[5] * d[2]) +
+				     d[2] * (M[6] * d[0] + M[7] * d[1] + M[8] * d[2]);
 			sum += (d[0] * nd->n[0] + d[1] * nd->n[1] + d[2] * nd->n[2]) / r3 +
 			       (M[0] + M[4] + M[8]) / r3 - 3.0 * dMd / (r3 * d2);
 		} else if (nd->count) {
@@ -351,8 +354,9 @@ static void *run_job(void *arg)
 	for (int32_t k = J->lo[2] + J->tid; k <= J->hi[2]; k += J->threads)
 		for (int32_t j = J->lo[1]; j <= J->hi[1]; j++)
 			for (int32_t i = J->lo[0]; i <= J->hi[0]; i++) {
-				double p[3] = {L->o[0] + (i + 0.5) * L->h, L->o[1] + (j + 0.5) * L->h,
-				               L->o[2] + (k + 0.5) * L->h};
+				double p[3] = {L->o[0] + (i + 0.5) * L->h,
+					       L->o[1] + (j + 0.5) * L->h,
+					       L->o[2] + (k + 0.5) * L->h};
 				if (J->sign * winding_tree_eval(J->tree, p) > 0.5)
 					J->inside[lattice_index(L, i, j, k)] = 1;
 			}
@@ -360,8 +364,8 @@ static void *run_job(void *arg)
 }
 
 enum thaw_status voxel_winding(const struct thaw_mesh *m, const struct lattice *L,
-                               const float lo[3], const float hi[3], double sign,
-                               uint8_t *inside, struct thaw_error *err)
+			       const float lo[3], const float hi[3], double sign, uint8_t *inside,
+			       struct thaw_error *err)
 {
 	struct winding_tree *tree;
 	enum thaw_status s = winding_tree_build(m, &tree, err);

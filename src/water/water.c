@@ -58,9 +58,10 @@ static enum thaw_status viscosity(struct thaw_water_params *p, struct thaw_error
 	if (!(p->flags & THAW_WATER_NO_VISCOSITY))
 		return knob(&p->viscosity, THAW_WATER_VISCOSITY, 0.0, 1.0, "viscosity", err);
 	if (p->viscosity != 0.0f)
-		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "viscosity",
-				      "water: viscosity must be 0 with THAW_WATER_NO_VISCOSITY, got %g",
-				      p->viscosity);
+		return thaw_error_set(
+			err, THAW_ERR_RANGE, NULL, 0, 0, "viscosity",
+			"water: viscosity must be 0 with THAW_WATER_NO_VISCOSITY, got %g",
+			p->viscosity);
 	return THAW_OK;
 }
 
@@ -100,8 +101,7 @@ static enum thaw_status resolve(const struct water_lattice *lat, struct thaw_wat
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "particle_volume",
 				      "water: without ice, particle_volume must be given");
 	if ((rc = knob(&p->particle_volume, lat->v_d, 1e-18, 1.0, "particle_volume", err)) ||
-	    (rc = knob(&p->support, 2.4f, 1.5, 4.0, "support", err)) ||
-	    (rc = viscosity(p, err)) ||
+	    (rc = knob(&p->support, 2.4f, 1.5, 4.0, "support", err)) || (rc = viscosity(p, err)) ||
 	    (rc = knob(&p->alpha, 0.04f, 0.0, 1.0, "alpha", err)) ||
 	    (rc = knob(&p->cfl, 0.4f, 1e-3, 1.0, "cfl", err)) ||
 	    (rc = knob(&p->flow_speed, THAW_WATER_FLOW_SPEED, 1e-6, 100.0, "flow_speed", err)) ||
@@ -133,8 +133,8 @@ static enum thaw_status resolve(const struct water_lattice *lat, struct thaw_wat
 					      "axis (axis %d: %g .. %g)",
 					      radius, a, p->bounds_min[a], p->bounds_max[a]);
 	float fall = fall_height(lat, p);
-	if ((rc = knob(&p->sound_speed, 10.0f * sqrtf(2.0f * fmaxf(p->gravity, 1e-3f) * fall),
-		       1e-3, 1e5, "sound_speed", err)))
+	if ((rc = knob(&p->sound_speed, 10.0f * sqrtf(2.0f * fmaxf(p->gravity, 1e-3f) * fall), 1e-3,
+		       1e5, "sound_speed", err)))
 		return rc;
 	if (p->capacity == 0) {
 		uint32_t c = 4 * lat->count;
@@ -216,8 +216,8 @@ enum thaw_status water_setup(const struct water_lattice *lat, const struct thaw_
 	double dt_force = 0.25 * sqrt(hs / fmax(a_max, 1e-9));
 	double dt_max = fmin(dt_cfl, fmin(dt_visc, dt_force));
 	thaw_log_verbose("water: dt_max %.3g s = min(CFL %.3g (c %.3g, v_cap %.3g m/s), viscous "
-		       "%.3g, force %.3g (a_max %.3g m/s^2))",
-		       dt_max, dt_cfl, c, v_cap, dt_visc, dt_force, a_max);
+			 "%.3g, force %.3g (a_max %.3g m/s^2))",
+			 dt_max, dt_cfl, c, v_cap, dt_visc, dt_force, a_max);
 
 	int32_t gd[3];
 	double cells = 1.0;
@@ -228,10 +228,10 @@ enum thaw_status water_setup(const struct water_lattice *lat, const struct thaw_
 	}
 	if (cells > WATER_MAX_CELLS)
 		return thaw_error_set(
-		    err, THAW_ERR_RANGE, NULL, 0, 0, "bounds",
-		    "water: the neighbour grid would have %.0f cells (at most %u): "
-		    "shrink the bounds or raise particle_volume",
-		    cells, WATER_MAX_CELLS);
+			err, THAW_ERR_RANGE, NULL, 0, 0, "bounds",
+			"water: the neighbour grid would have %.0f cells (at most %u): "
+			"shrink the bounds or raise particle_volume",
+			cells, WATER_MAX_CELLS);
 
 	*k = (struct thaw_water_k){0};
 	for (int a = 0; a < 3; a++) {
@@ -460,9 +460,10 @@ enum thaw_status thaw_water_create(const struct thaw_ice *ice, const struct thaw
 	wk->flags = calloc(ni + 1, 1);
 	wk->claim_n = water_claim_count(&wk->lat);
 	wk->claim = calloc(wk->claim_n, sizeof(uint32_t));
-	if (!wk->claim || !w->pos || !w->vel || !w->vq || !w->ice_vq || !w->ice_carry || !wk->pos2 || !wk->vel2 ||
-	    !wk->vq2 || !wk->tag || !wk->tag2 || !wk->key || !wk->sorted || !wk->cell_start ||
-	    !wk->fill || !wk->density || !wk->prho2 || !wk->delta || !wk->flags) {
+	if (!wk->claim || !w->pos || !w->vel || !w->vq || !w->ice_vq || !w->ice_carry ||
+	    !wk->pos2 || !wk->vel2 || !wk->vq2 || !wk->tag || !wk->tag2 || !wk->key ||
+	    !wk->sorted || !wk->cell_start || !wk->fill || !wk->density || !wk->prho2 ||
+	    !wk->delta || !wk->flags) {
 		rc = thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
 		goto err_w;
 	}
@@ -495,7 +496,7 @@ enum thaw_status thaw_water_add(struct thaw_water *w, uint32_t n, const float *p
 	for (uint32_t i = 0; i < n; i++) {
 		uint32_t s = w->count + i;
 		thaw_f3 p = thaw_water_clamp_domain(
-		    k, thaw_f3_make(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]));
+			k, thaw_f3_make(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]));
 		thaw_f3 v = vel ? thaw_f3_make(vel[3 * i], vel[3 * i + 1], vel[3 * i + 2])
 				: thaw_f3_make(0.0f, 0.0f, 0.0f);
 		uint32_t q = volume ? (uint32_t)llround(volume[i] / w->quantum) : (uint32_t)w->nd;

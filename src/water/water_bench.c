@@ -20,9 +20,9 @@ static struct thaw_water *bench_box(uint32_t n, struct thaw_error *err)
 	int side = (int)ceil(cbrt((double)n));
 	int ny = (int)((n + (uint32_t)(side * side) - 1) / (uint32_t)(side * side));
 	struct thaw_water_params p = {
-	    .particle_volume = BENCH_DX * BENCH_DX * BENCH_DX,
-	    .bounds_max = {side * BENCH_DX, 2 * ny * BENCH_DX, side * BENCH_DX},
-	    .capacity = n,
+		.particle_volume = BENCH_DX * BENCH_DX * BENCH_DX,
+		.bounds_max = {side * BENCH_DX, 2 * ny * BENCH_DX, side * BENCH_DX},
+		.capacity = n,
 	};
 	struct thaw_water *w = NULL;
 	if (thaw_water_create(NULL, &p, &w, err))

@@ -33,20 +33,20 @@ enum water_kernel {
 };
 
 static const char *const kernel_names[K_COUNT] = {
-    [K_RELEASE] = "water_release",
-    [K_ABSORB] = "water_absorb",
-    [K_APPLY] = "water_apply",
-    [K_TRANSFER] = "water_transfer",
-    [K_CLAIM] = "water_claim",
-    [K_DRIP] = "water_drip",
-    [K_KEYS] = "water_keys",
-    [K_SCATTER] = "water_scatter",
-    [K_SORT_CELLS] = "water_sort_cells",
-    [K_REORDER] = "water_reorder",
-    [K_DENSITY] = "water_density",
-    [K_FORCE] = "water_force",
-    [K_SPHERES] = "water_spheres",
-    [K_COAST] = "water_coast",
+	[K_RELEASE] = "water_release",
+	[K_ABSORB] = "water_absorb",
+	[K_APPLY] = "water_apply",
+	[K_TRANSFER] = "water_transfer",
+	[K_CLAIM] = "water_claim",
+	[K_DRIP] = "water_drip",
+	[K_KEYS] = "water_keys",
+	[K_SCATTER] = "water_scatter",
+	[K_SORT_CELLS] = "water_sort_cells",
+	[K_REORDER] = "water_reorder",
+	[K_DENSITY] = "water_density",
+	[K_FORCE] = "water_force",
+	[K_SPHERES] = "water_spheres",
+	[K_COAST] = "water_coast",
 };
 
 struct thaw_water_cl {
@@ -61,9 +61,9 @@ struct thaw_water_cl {
 	cl_mem pos[2], vel[2], pvq[2], ptag[2];
 	int pi, qi; /* which copy holds pos/vel, and vq/tag */
 	cl_mem key, sorted, cell_start, fill, density, prho2, counter, spheres;
-	cl_mem coast_counter; /* THAW_WATER_COAST_MOVES, _COASTED */
+	cl_mem coast_counter;	   /* THAW_WATER_COAST_MOVES, _COASTED */
 	struct thaw_cl_scan *scan; /* of cell_start */
-	struct thaw_water shadow; /* params and counters; no arrays */
+	struct thaw_water shadow;  /* params and counters; no arrays */
 	struct thaw_water_k base;
 };
 
@@ -79,9 +79,9 @@ void thaw_water_cl_destroy(struct thaw_water_cl *wc)
 	if (!wc)
 		return;
 	thaw_cl_scan_destroy(wc->scan);
-	cl_mem *m[] = {&wc->key,     &wc->sorted,    &wc->cell_start, &wc->fill,
-		       &wc->density, &wc->prho2,     &wc->counter,    &wc->spheres,
-		       &wc->ice_vq,  &wc->ice_carry, &wc->ice_delta,  &wc->ice_flags,
+	cl_mem *m[] = {&wc->key,     &wc->sorted,	&wc->cell_start, &wc->fill,
+		       &wc->density, &wc->prho2,	&wc->counter,	 &wc->spheres,
+		       &wc->ice_vq,  &wc->ice_carry,	&wc->ice_delta,	 &wc->ice_flags,
 		       &wc->claim,   &wc->coast_counter};
 	for (size_t i = 0; i < sizeof(m) / sizeof(m[0]); i++)
 		release(m[i]);
@@ -122,29 +122,29 @@ static enum thaw_status make_buffers(struct thaw_water_cl *wc, const struct thaw
 		const void *host;
 		cl_mem *out;
 	} b[] = {
-	    {ni * 4, w->ice_vq, &wc->ice_vq},
-	    {ni * 4, w->ice_carry, &wc->ice_carry},
-	    {ni * 4, wk->delta, &wc->ice_delta},
-	    {ni, NULL, &wc->ice_flags},
-	    {(size_t)wk->claim_n * 4, NULL, &wc->claim},
-	    {cap * 12, w->pos, &wc->pos[0]},
-	    {cap * 12, w->vel, &wc->vel[0]},
-	    {cap * 4, w->vq, &wc->pvq[0]},
-	    {cap * 4, wk->tag, &wc->ptag[0]},
-	    {cap * 12, NULL, &wc->pos[1]},
-	    {cap * 12, NULL, &wc->vel[1]},
-	    {cap * 4, NULL, &wc->pvq[1]},
-	    {cap * 4, NULL, &wc->ptag[1]},
-	    {cap * 4, NULL, &wc->key},
-	    {cap * 4, NULL, &wc->sorted},
-	    /* from the host: the drip pass reads the last call's grid */
-	    {nc * 4, wk->cell_start, &wc->cell_start},
-	    {nc * 4, NULL, &wc->fill},
-	    {cap * 4, NULL, &wc->density},
-	    {cap * 4, NULL, &wc->prho2},
-	    {4, NULL, &wc->counter},
-	    {cap * 16, NULL, &wc->spheres},
-	    {8, NULL, &wc->coast_counter},
+		{ni * 4, w->ice_vq, &wc->ice_vq},
+		{ni * 4, w->ice_carry, &wc->ice_carry},
+		{ni * 4, wk->delta, &wc->ice_delta},
+		{ni, NULL, &wc->ice_flags},
+		{(size_t)wk->claim_n * 4, NULL, &wc->claim},
+		{cap * 12, w->pos, &wc->pos[0]},
+		{cap * 12, w->vel, &wc->vel[0]},
+		{cap * 4, w->vq, &wc->pvq[0]},
+		{cap * 4, wk->tag, &wc->ptag[0]},
+		{cap * 12, NULL, &wc->pos[1]},
+		{cap * 12, NULL, &wc->vel[1]},
+		{cap * 4, NULL, &wc->pvq[1]},
+		{cap * 4, NULL, &wc->ptag[1]},
+		{cap * 4, NULL, &wc->key},
+		{cap * 4, NULL, &wc->sorted},
+		/* from the host: the drip pass reads the last call's grid */
+		{nc * 4, wk->cell_start, &wc->cell_start},
+		{nc * 4, NULL, &wc->fill},
+		{cap * 4, NULL, &wc->density},
+		{cap * 4, NULL, &wc->prho2},
+		{4, NULL, &wc->counter},
+		{cap * 16, NULL, &wc->spheres},
+		{8, NULL, &wc->coast_counter},
 	};
 	enum thaw_status rc;
 	for (size_t i = 0; i < sizeof(b) / sizeof(b[0]); i++)
@@ -184,8 +184,8 @@ enum thaw_status thaw_water_cl_create(struct thaw_cl *cl, const struct thaw_ice 
 	*out = NULL;
 	if (!cl || !w || (w->ice_count && (!ice || !ib || ice->count != w->ice_count)))
 		return thaw_error_set(
-		    err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
-		    "water: need a CL context, a state and, with ice, its buffers");
+			err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
+			"water: need a CL context, a state and, with ice, its buffers");
 	struct thaw_water_cl *wc = calloc(1, sizeof(*wc));
 	if (!wc)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
@@ -207,7 +207,7 @@ enum thaw_status thaw_water_cl_create(struct thaw_cl *cl, const struct thaw_ice 
 		goto err_wc;
 	/* Bit-for-bit agreement with the C twin needs IEEE divide and sqrt. */
 	const char *opts =
-	    correctly_rounded_sqrt(cl) ? "-cl-fp32-correctly-rounded-divide-sqrt" : NULL;
+		correctly_rounded_sqrt(cl) ? "-cl-fp32-correctly-rounded-divide-sqrt" : NULL;
 	if ((rc = thaw_cl_build(cl, thaw_water_cl_source, "water.cl", opts, &wc->prog, err)))
 		goto err_wc;
 	if ((rc = thaw_cl_kernels(wc->prog, kernel_names, K_COUNT, wc->kern, err))) {
@@ -263,17 +263,18 @@ static enum thaw_status virtual_water(struct thaw_water_cl *wc, const struct tha
 		rc = fill_uint(wc, wc->claim, 0xffffffffu, wc->claim_n, err);
 	if (!rc && moving)
 		rc = THAW_CL_LAUNCH(
-		    wc->cl, kn[K_CLAIM], ni, err, THAW_CL_ARG(*k), THAW_CL_ARG(b->ijk),
-		    THAW_CL_ARG(b->cell), THAW_CL_ARG(b->alive), THAW_CL_ARG(wc->ice_vq),
-		    THAW_CL_ARG(wc->ice_delta), THAW_CL_ARG(wc->ice_flags), THAW_CL_ARG(pos),
-		    THAW_CL_ARG(pvq), THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(wc->claim));
+			wc->cl, kn[K_CLAIM], ni, err, THAW_CL_ARG(*k), THAW_CL_ARG(b->ijk),
+			THAW_CL_ARG(b->cell), THAW_CL_ARG(b->alive), THAW_CL_ARG(wc->ice_vq),
+			THAW_CL_ARG(wc->ice_delta), THAW_CL_ARG(wc->ice_flags), THAW_CL_ARG(pos),
+			THAW_CL_ARG(pvq), THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(wc->claim));
 	if (!rc)
-		rc = THAW_CL_LAUNCH(
-		    wc->cl, kn[K_DRIP], ni, err, THAW_CL_ARG(*k), THAW_CL_ARG(b->ijk),
-		    THAW_CL_ARG(b->cell), THAW_CL_ARG(b->alive), THAW_CL_ARG(wc->ice_vq),
-		    THAW_CL_ARG(wc->ice_delta), THAW_CL_ARG(wc->ice_flags), THAW_CL_ARG(b->water),
-		    THAW_CL_ARG(pos), THAW_CL_ARG(vel), THAW_CL_ARG(pvq), THAW_CL_ARG(ptag),
-		    THAW_CL_ARG(wc->counter), THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(wc->claim));
+		rc = THAW_CL_LAUNCH(wc->cl, kn[K_DRIP], ni, err, THAW_CL_ARG(*k),
+				    THAW_CL_ARG(b->ijk), THAW_CL_ARG(b->cell),
+				    THAW_CL_ARG(b->alive), THAW_CL_ARG(wc->ice_vq),
+				    THAW_CL_ARG(wc->ice_delta), THAW_CL_ARG(wc->ice_flags),
+				    THAW_CL_ARG(b->water), THAW_CL_ARG(pos), THAW_CL_ARG(vel),
+				    THAW_CL_ARG(pvq), THAW_CL_ARG(ptag), THAW_CL_ARG(wc->counter),
+				    THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(wc->claim));
 	return rc;
 }
 
@@ -392,8 +393,8 @@ static enum thaw_status coast(struct thaw_water_cl *wc, const struct thaw_water_
 			return rc;
 		wc->pi = pj;
 		ci = 1 - ci;
-		cr = clEnqueueReadBuffer(q, wc->coast_counter, CL_TRUE, 0, sizeof(counter), counter, 0,
-					 NULL, NULL);
+		cr = clEnqueueReadBuffer(q, wc->coast_counter, CL_TRUE, 0, sizeof(counter), counter,
+					 0, NULL, NULL);
 		if ((rc = thaw_cl_check(cr, "clEnqueueReadBuffer (water coast)", err)))
 			return rc;
 		if (counter[THAW_WATER_COAST_MOVES] == moves)
@@ -459,9 +460,9 @@ enum thaw_status thaw_water_cl_step(struct thaw_water_cl *wc, float dt,
 		if (slots) {
 			cl_uint live = slots;
 			if ((rc = THAW_CL_LAUNCH(
-				 wc->cl, wc->kern[K_SPHERES], slots, err, THAW_CL_ARG(k),
-				 THAW_CL_ARG(slots), THAW_CL_ARG(wc->pos[wc->pi]),
-				 THAW_CL_ARG(wc->pvq[wc->qi]), THAW_CL_ARG(wc->spheres))) ||
+				     wc->cl, wc->kern[K_SPHERES], slots, err, THAW_CL_ARG(k),
+				     THAW_CL_ARG(slots), THAW_CL_ARG(wc->pos[wc->pi]),
+				     THAW_CL_ARG(wc->pvq[wc->qi]), THAW_CL_ARG(wc->spheres))) ||
 			    (substeps &&
 			     (rc = read_uint(wc, wc->cell_start, k.ncells, &live, err))))
 				return rc;
@@ -495,9 +496,9 @@ enum thaw_status thaw_water_cl_read(struct thaw_water_cl *wc, struct thaw_water 
 		size_t size;
 		void *host;
 	} r[] = {
-	    {wc->pos[wc->pi], n * 12, w->pos}, {wc->vel[wc->pi], n * 12, w->vel},
-	    {wc->pvq[wc->qi], n * 4, w->vq},   {wc->ptag[wc->qi], n * 4, w->work->tag},
-	    {wc->ice_vq, ni * 4, w->ice_vq},   {wc->ice_carry, ni * 4, w->ice_carry},
+		{wc->pos[wc->pi], n * 12, w->pos}, {wc->vel[wc->pi], n * 12, w->vel},
+		{wc->pvq[wc->qi], n * 4, w->vq},   {wc->ptag[wc->qi], n * 4, w->work->tag},
+		{wc->ice_vq, ni * 4, w->ice_vq},   {wc->ice_carry, ni * 4, w->ice_carry},
 	};
 	size_t nr = sizeof(r) / sizeof(r[0]);
 	for (size_t i = 0; i < nr; i++) {

@@ -20,7 +20,7 @@ struct water_lattice {
 	uint32_t count;
 	int32_t lowest_row;  /* lowest lattice row holding a particle */
 	int32_t highest_row; /* highest one: a drop falls from below its top */
-	float v_d;	    /* m^3, thaw_thermal_melt_volume */
+	float v_d;	     /* m^3, thaw_thermal_melt_volume */
 };
 
 /* Scratch of the C twin: the second copy of the particle arrays (the sort

@@ -24,7 +24,8 @@ static void virtual_water(struct thaw_water *w, struct thaw_ice *ice, const stru
 	/* water_release: the thermal change in, removed particles' water on */
 	for (uint32_t i = 0; i < n; i++) {
 		thaw_water_ingest(k, i, ice->water, vq, w->ice_carry);
-		int32_t pieces = thaw_water_release(k, i, ice->ijk, ice->cell, ice->alive, vq, delta);
+		int32_t pieces =
+			thaw_water_release(k, i, ice->ijk, ice->cell, ice->alive, vq, delta);
 		if (!pieces)
 			continue;
 		int32_t spots;
@@ -32,8 +33,8 @@ static void virtual_water(struct thaw_water *w, struct thaw_ice *ice, const stru
 							wk->cell_start, &spots);
 		if (!spots)
 			continue;
-		thaw_water_release_pieces(k, i, ice->ijk, counter, pieces, mask, vq, w->pos,
-					  w->vel, w->vq, wk->tag);
+		thaw_water_release_pieces(k, i, ice->ijk, counter, pieces, mask, vq, w->pos, w->vel,
+					  w->vq, wk->tag);
 		counter += (uint32_t)spots;
 	}
 	/* water_absorb */
@@ -51,7 +52,7 @@ static void virtual_water(struct thaw_water *w, struct thaw_ice *ice, const stru
 	if (!(k->flags & THAW_WATER_NO_TRANSFER))
 		for (uint32_t i = 0; i < n; i++)
 			wk->flags[i] = (uint8_t)thaw_water_transfer_particle(
-			    k, i, ice->ijk, ice->cell, ice->alive, vq, delta);
+				k, i, ice->ijk, ice->cell, ice->alive, vq, delta);
 	/* water_claim: the lowest index takes each birth spot */
 	memset(wk->claim, 0xff, wk->claim_n * sizeof(uint32_t));
 	for (uint32_t i = 0; i < n; i++)
@@ -62,10 +63,11 @@ static void virtual_water(struct thaw_water *w, struct thaw_ice *ice, const stru
 		int32_t q = vq[i] + delta[i];
 		delta[i] = 0;
 		thaw_f3 p, v;
-		int f = thaw_water_drip_pick(k, i, q, wk->flags[i], ice->ijk, ice->cell,
-					     ice->alive, w->pos, w->vq, wk->cell_start, &p, &v);
-		if (f >= 0 && wk->claim[thaw_water_birth_slot(k, ice->ijk[3 * i], ice->ijk[3 * i + 1],
-							      ice->ijk[3 * i + 2], f)] == i) {
+		int f = thaw_water_drip_pick(k, i, q, wk->flags[i], ice->ijk, ice->cell, ice->alive,
+					     w->pos, w->vq, wk->cell_start, &p, &v);
+		if (f >= 0 &&
+		    wk->claim[thaw_water_birth_slot(k, ice->ijk[3 * i], ice->ijk[3 * i + 1],
+						    ice->ijk[3 * i + 2], f)] == i) {
 			uint32_t s = counter++;
 			if (s < k->capacity) {
 				thaw_water_put_particle(s, p, v, (uint32_t)k->nd, k->count0 + i,
@@ -210,8 +212,8 @@ enum thaw_status thaw_water_step_ref(struct thaw_ice *ice, struct thaw_water *w,
 				      "water: need a state and a finite dt >= 0 (got %g s)", dt);
 	if (w->ice_count ? !ice || ice->count != w->ice_count : ice && ice->count)
 		return thaw_error_set(
-		    err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-		    "water: the ice does not match the one the state was made for");
+			err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
+			"water: the ice does not match the one the state was made for");
 	struct thaw_water_k k = w->work->base;
 	int substeps;
 	water_setup_call(&k, w, dt, &substeps);
