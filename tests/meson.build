@@ -52,3 +52,7 @@ test('cli', python, args: [files('cli_test.py'), thaw_exe.full_path()],
 test('scene_limits', python, args: [files('scene_limits_test.py'), thaw_exe.full_path()],
   depends: thaw_exe, suite: 'unit', env: test_env, timeout: 600,
   workdir: meson.project_build_root())
+
+# Formatting: the tree as clang-format-14 writes it (.clang-format).
+test('format', find_program('sh'), args: [files('format_test.sh')], suite: 'unit',
+  env: test_env, timeout: 300)

@@ -4,7 +4,7 @@ set -eu
 export DEBIAN_FRONTEND=noninteractive
 apt-get update -qq
 apt-get install -y -qq --no-install-recommends \
-	gcc libc6-dev meson ninja-build pkg-config python3 \
+	gcc libc6-dev meson ninja-build pkg-config python3 git clang-format-14 \
 	libassimp-dev libpng-dev libjson-c-dev \
 	ocl-icd-opencl-dev opencl-headers pocl-opencl-icd \
 	libegl-dev libepoxy-dev libegl-mesa0 libgl1-mesa-dri libglx-mesa0 libopengl0 >/dev/null

@@ -35,7 +35,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 SLOW = {"validation_water_dambreak", "validation_water_scene", "golden"}
-HARNESS = {"mutation_ci", "honest_skips"}
+HARNESS = {"mutation_ci", "honest_skips", "format"}
 BEGIN = "<!-- mutation-report:begin -->"
 END = "<!-- mutation-report:end -->"
 
