@@ -209,15 +209,4 @@ float thaw_ice_energy_ratio(const struct thaw_ice *ice, uint32_t i);
  *  rho_ice h^3 / THAW_WATER_DENSITY. */
 float thaw_thermal_melt_volume(const struct thaw_ice *ice);
 
-/**
- * `thaw bench thermal [--max N] [--quick] [--cube] [--cube-res N] [--no-cl]
- * [--only TABLE]`: time per step against particle count (1k ... --max, 1M
- * by default), error against resolution and time step, the closed-form
- * checks, C twin and OpenCL, as Markdown tables on out (docs/validation.md);
- * --cube adds the melt time of the default cube scene.  About 2 minutes on
- * 2 cores (3 with --cube), seconds with --quick.  argv[0] is the command
- * name.  Returns the process exit status (0, or 2 for bad arguments).
- */
-int thaw_bench_thermal(int argc, char **argv, FILE *out);
-
 #endif

@@ -251,12 +251,4 @@ cl_mem thaw_water_cl_spheres(const struct thaw_water_cl *wc, uint32_t *count);
 /** Release everything wc owns; NULL is fine. */
 void thaw_water_cl_destroy(struct thaw_water_cl *wc);
 
-/**
- * `thaw bench water`: SPH step and neighbour search times against the
- * number of water particles, C twin and CL, as a table on out.  argv:
- * optional particle counts (default 1000 10000 100000 1000000), "--no-cl",
- * "--no-ref", "--steps N".  Returns a process exit code.
- */
-int thaw_bench_water(int argc, char **argv, FILE *out);
-
 #endif

@@ -15,6 +15,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "thaw/bench.h"
 #include "thaw/pipeline.h"
 #include "thaw/scene.h"
 #include "thaw/thermal.h"

@@ -17,6 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "thaw/bench.h"
 #include "thermal_validate.h"
 
 #include "ice_block.h"

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "thaw/bench.h"
 #include "water_fixture.h"
 #include "water_priv.h"
 

@@ -1,5 +1,5 @@
 /* water_bench_main.c — the water benchmark as a program. */
-#include "thaw/water.h"
+#include "thaw/bench.h"
 
 int main(int argc, char **argv)
 {
