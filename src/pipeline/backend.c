@@ -40,7 +40,8 @@ static enum thaw_status open_tracer(struct run *r, enum thaw_tracer tracer, stru
 		struct thaw_error gl_err = {0};
 		st = thaw_gl_create(&r->gl, &gl_err);
 		if (st && tracer == THAW_TRACER_GL) {
-			*err = gl_err;
+			if (err)
+				*err = gl_err;
 			return st;
 		}
 		if (st)
@@ -52,7 +53,8 @@ static enum thaw_status open_tracer(struct run *r, enum thaw_tracer tracer, stru
 		struct thaw_error tr_err = {0};
 		st = thaw_trace_gl_create(r->gl, r->scene, &r->tracer, &tr_err);
 		if (st && tracer == THAW_TRACER_GL) {
-			*err = tr_err;
+			if (err)
+				*err = tr_err;
 			return st;
 		}
 		if (st) {

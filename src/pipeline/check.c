@@ -268,8 +268,12 @@ static enum thaw_status dir_check(const struct thaw_scene *s, struct thaw_error 
 		char *slash = strrchr(path, '/');
 		while (slash && slash > path && slash[-1] == '/')
 			slash--;
+		if (!slash && !strcmp(path, "."))
+			break; /* the working folder itself is gone: e stays ENOENT */
 		if (!slash)
 			snprintf(path, sizeof(path), ".");
+		else if (slash == path && path[1] == '\0')
+			break; /* "/" does not exist: e stays ENOENT */
 		else if (slash == path)
 			path[1] = '\0';
 		else

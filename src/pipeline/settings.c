@@ -21,8 +21,10 @@ void run_blame(struct thaw_error *err, const struct thaw_scene *s, const char *k
 {
 	if (!err)
 		return;
+	char k[sizeof(err->key)]; /* key may be err->key itself */
+	snprintf(k, sizeof(k), "%s", key);
 	snprintf(err->file, sizeof(err->file), "%.*s", (int)sizeof(err->file) - 1, s->path);
-	snprintf(err->key, sizeof(err->key), "%s", key);
+	memcpy(err->key, k, sizeof(k));
 	err->line = err->column = 0;
 }
 
