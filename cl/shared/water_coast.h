@@ -60,27 +60,21 @@ THAW_KFN float thaw_water_coast_water2(const struct thaw_water_k *k, thaw_u32 i,
 				       float stop2, const THAW_GLOBAL float *pos,
 				       const THAW_GLOBAL thaw_u32 *cell_start)
 {
-	thaw_i32 cx = thaw_water_grid_coord(k, xi.x, 0), cy = thaw_water_grid_coord(k, xi.y, 1);
-	thaw_i32 cz = thaw_water_grid_coord(k, xi.z, 2);
 	float best = 4.0f * k->radius2;
-	for (thaw_i32 z = cz - 2; z <= cz + 2; z++)
-		for (thaw_i32 y = cy - 2; y <= cy + 2; y++)
-			for (thaw_i32 x = cx - 2; x <= cx + 2; x++) {
-				thaw_i32 c = thaw_water_cell_near(k, xi, x, y, z, best);
-				if (c < 0)
-					continue;
-				for (thaw_u32 j = cell_start[c]; j < cell_start[c + 1]; j++) {
-					if (j == i)
-						continue;
-					thaw_f3 d = thaw_f3_sub(thaw_f3_load(pos, j), xi);
-					float r2 = thaw_f3_dot(d, d);
-					if (r2 < best) {
-						best = r2;
-						if (best < stop2)
-							return best;
-					}
-				}
+	struct thaw_water_cells it = thaw_water_cells_around(k, xi, 2);
+	for (thaw_i32 c; (c = thaw_water_cells_next(k, xi, best, &it)) >= 0;) {
+		for (thaw_u32 j = cell_start[c]; j < cell_start[c + 1]; j++) {
+			if (j == i)
+				continue;
+			thaw_f3 d = thaw_f3_sub(thaw_f3_load(pos, j), xi);
+			float r2 = thaw_f3_dot(d, d);
+			if (r2 < best) {
+				best = r2;
+				if (best < stop2)
+					return best;
 			}
+		}
+	}
 	return best;
 }
 
@@ -94,23 +88,15 @@ THAW_KFN float thaw_water_coast_ice2(const struct thaw_water_k *k, thaw_f3 xi, f
 	float best = 4.0f * k->radius2;
 	if (!k->ice_count)
 		return best;
-	float p[3] = {xi.x, xi.y, xi.z};
-	thaw_i32 lo[3], hi[3];
-	for (int a = 0; a < 3; a++)
-		thaw_water_ice_range_r(k, p[a], a, 2.0f * k->radius, &lo[a], &hi[a]);
-	for (thaw_i32 z = lo[2]; z <= hi[2]; z++)
-		for (thaw_i32 y = lo[1]; y <= hi[1]; y++)
-			for (thaw_i32 x = lo[0]; x <= hi[0]; x++) {
-				if (thaw_water_ice_at(k, cell, alive, x, y, z) < 0)
-					continue;
-				thaw_f3 d = thaw_f3_sub(xi, thaw_water_cell_centre(k, x, y, z));
-				float r2 = thaw_f3_dot(d, d);
-				if (r2 < best) {
-					best = r2;
-					if (best < stop2)
-						return best;
-				}
-			}
+	struct thaw_water_ices it = thaw_water_ices_around(k, xi, 2.0f * k->radius);
+	for (thaw_f3 d; thaw_water_ices_next(k, cell, alive, xi, &it, &d);) {
+		float r2 = thaw_f3_dot(d, d);
+		if (r2 < best) {
+			best = r2;
+			if (best < stop2)
+				return best;
+		}
+	}
 	return best;
 }
 

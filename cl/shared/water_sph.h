@@ -126,6 +126,55 @@ THAW_KFN thaw_i32 thaw_water_cell_near(const struct thaw_water_k *k, thaw_f3 x, 
 }
 
 /*
+ * The neighbour loop over the grid: the cells within `reach` cells of x's
+ * own on each axis, x fastest, then y, then z (the one visiting order both
+ * paths sum in), each if thaw_water_cell_near admits it under limit2.
+ * limit2 is read at every cell, so a search whose bound shrinks (the
+ * nearest-drop search of coasting) prunes as it goes:
+ *
+ *   struct thaw_water_cells it = thaw_water_cells_around(k, x, 1);
+ *   for (thaw_i32 c; (c = thaw_water_cells_next(k, x, k->radius2, &it)) >= 0;)
+ *           for (thaw_u32 j = cell_start[c]; j < cell_start[c + 1]; j++) ...
+ */
+struct thaw_water_cells {
+	thaw_i32 cx, cy, cz; /* x's own cell */
+	thaw_i32 reach;
+	thaw_i32 ox, oy, oz; /* the next cell's offset from it */
+};
+
+THAW_KFN struct thaw_water_cells thaw_water_cells_around(const struct thaw_water_k *k, thaw_f3 x,
+							 thaw_i32 reach)
+{
+	struct thaw_water_cells it;
+	it.cx = thaw_water_grid_coord(k, x.x, 0);
+	it.cy = thaw_water_grid_coord(k, x.y, 1);
+	it.cz = thaw_water_grid_coord(k, x.z, 2);
+	it.reach = reach;
+	it.ox = it.oy = it.oz = -reach;
+	return it;
+}
+
+/* The next admitted cell's index into cell_start, or -1 after the last. */
+THAW_KFN thaw_i32 thaw_water_cells_next(const struct thaw_water_k *k, thaw_f3 x, float limit2,
+					struct thaw_water_cells *it)
+{
+	while (it->oz <= it->reach) {
+		thaw_i32 c = thaw_water_cell_near(k, x, it->cx + it->ox, it->cy + it->oy,
+						  it->cz + it->oz, limit2);
+		if (++it->ox > it->reach) {
+			it->ox = -it->reach;
+			if (++it->oy > it->reach) {
+				it->oy = -it->reach;
+				it->oz++;
+			}
+		}
+		if (c >= 0)
+			return c;
+	}
+	return -1;
+}
+
+/*
  * Thesis 3.4.2: whether a drip may be born at p, i.e. no particle that was
  * there at the start of the call (slots below count0, in the grid of the
  * last sort) lies within dx of it.  A particle born on top of another (a
@@ -138,25 +187,17 @@ THAW_KFN int thaw_water_birth_free(const struct thaw_water_k *k, thaw_f3 p,
 				   const THAW_GLOBAL float *pos, const THAW_GLOBAL thaw_u32 *pvq,
 				   const THAW_GLOBAL thaw_u32 *cell_start)
 {
-	thaw_i32 cx = thaw_water_grid_coord(k, p.x, 0), cy = thaw_water_grid_coord(k, p.y, 1);
-	thaw_i32 cz = thaw_water_grid_coord(k, p.z, 2);
 	float dx2 = k->dx * k->dx;
-	for (thaw_i32 z = cz - 1; z <= cz + 1; z++)
-		for (thaw_i32 y = cy - 1; y <= cy + 1; y++)
-			for (thaw_i32 x = cx - 1; x <= cx + 1; x++) {
-				/* no gap test: particles may have left their cells
-				 * since the sort */
-				thaw_i32 c = thaw_water_cell_near(k, p, x, y, z, THAW_INFINITY);
-				if (c < 0)
-					continue;
-				thaw_u32 end = cell_start[c + 1] < k->count0 ? cell_start[c + 1]
-									     : k->count0;
-				for (thaw_u32 j = cell_start[c]; j < end; j++) {
-					thaw_f3 d = thaw_f3_sub(thaw_f3_load(pos, j), p);
-					if (pvq[j] && thaw_f3_dot(d, d) < dx2)
-						return 0;
-				}
-			}
+	struct thaw_water_cells it = thaw_water_cells_around(k, p, 1);
+	/* no gap test: particles may have left their cells since the sort */
+	for (thaw_i32 c; (c = thaw_water_cells_next(k, p, THAW_INFINITY, &it)) >= 0;) {
+		thaw_u32 end = cell_start[c + 1] < k->count0 ? cell_start[c + 1] : k->count0;
+		for (thaw_u32 j = cell_start[c]; j < end; j++) {
+			thaw_f3 d = thaw_f3_sub(thaw_f3_load(pos, j), p);
+			if (pvq[j] && thaw_f3_dot(d, d) < dx2)
+				return 0;
+		}
+	}
 	return 1;
 }
 
@@ -188,11 +229,54 @@ THAW_KFN void thaw_water_ice_range_r(const struct thaw_water_k *k, float x, int 
 	*hi = (thaw_i32)fmaxf(b, -1.0f);
 }
 
-/* The same within R, the SPH support. */
-THAW_KFN void thaw_water_ice_range(const struct thaw_water_k *k, float x, int axis, thaw_i32 *lo,
-				   thaw_i32 *hi)
+/*
+ * The neighbour loop over the ice: the live ice particles whose lattice
+ * cell is within radius of x on each axis (thaw_water_ice_range_r), x
+ * fastest, then y, then z, each with d = x - its centre:
+ *
+ *   struct thaw_water_ices it = thaw_water_ices_around(k, x, k->radius);
+ *   for (thaw_f3 d; thaw_water_ices_next(k, cell, alive, x, &it, &d);) ...
+ */
+struct thaw_water_ices {
+	thaw_i32 lo[3], hi[3];
+	thaw_i32 x, y, z; /* the next cell to look at */
+};
+
+THAW_KFN struct thaw_water_ices thaw_water_ices_around(const struct thaw_water_k *k, thaw_f3 x,
+						       float radius)
 {
-	thaw_water_ice_range_r(k, x, axis, k->radius, lo, hi);
+	struct thaw_water_ices it;
+	thaw_water_ice_range_r(k, x.x, 0, radius, &it.lo[0], &it.hi[0]);
+	thaw_water_ice_range_r(k, x.y, 1, radius, &it.lo[1], &it.hi[1]);
+	thaw_water_ice_range_r(k, x.z, 2, radius, &it.lo[2], &it.hi[2]);
+	it.x = it.lo[0];
+	it.y = it.lo[1];
+	it.z = it.lo[2];
+	if (it.lo[0] > it.hi[0] || it.lo[1] > it.hi[1]) /* empty: past the end */
+		it.z = it.hi[2] + 1;
+	return it;
+}
+
+/* The next live ice particle: 1 with *d set, or 0 after the last. */
+THAW_KFN int thaw_water_ices_next(const struct thaw_water_k *k, const THAW_GLOBAL thaw_i32 *cell,
+				  const THAW_GLOBAL thaw_water_u8 *alive, thaw_f3 x,
+				  struct thaw_water_ices *it, thaw_f3 *d)
+{
+	while (it->z <= it->hi[2]) {
+		thaw_i32 cx = it->x, cy = it->y, cz = it->z;
+		if (++it->x > it->hi[0]) {
+			it->x = it->lo[0];
+			if (++it->y > it->hi[1]) {
+				it->y = it->lo[1];
+				it->z++;
+			}
+		}
+		if (thaw_water_ice_at(k, cell, alive, cx, cy, cz) >= 0) {
+			*d = thaw_f3_sub(x, thaw_water_cell_centre(k, cx, cy, cz));
+			return 1;
+		}
+	}
+	return 0;
 }
 
 /* SPH density of particle i: water neighbours (itself included) and their
@@ -205,65 +289,43 @@ THAW_KFN void thaw_water_density(const struct thaw_water_k *k, thaw_u32 i,
 				 THAW_GLOBAL float *prho2)
 {
 	thaw_f3 xi = thaw_f3_load(pos, i);
-	thaw_i32 cx = thaw_water_grid_coord(k, xi.x, 0), cy = thaw_water_grid_coord(k, xi.y, 1);
-	thaw_i32 cz = thaw_water_grid_coord(k, xi.z, 2);
 	thaw_i32 near = thaw_water_near_walls(k, xi);
 	float water = 0.0f;
-	for (thaw_i32 z = cz - 1; z <= cz + 1; z++)
-		for (thaw_i32 y = cy - 1; y <= cy + 1; y++)
-			for (thaw_i32 x = cx - 1; x <= cx + 1; x++) {
-				thaw_i32 c = thaw_water_cell_near(k, xi, x, y, z, k->radius2);
-				if (c < 0)
-					continue;
-				for (thaw_u32 j = cell_start[c]; j < cell_start[c + 1]; j++) {
-					thaw_f3 xj = thaw_f3_load(pos, j), d = thaw_f3_sub(xi, xj);
-					float r2 = thaw_f3_dot(d, d);
-					if (r2 >= k->radius2)
-						continue;
-					float wj = thaw_water_w(k, r2);
-					if (near) {
-						float cx_[3], cy_[3], cz_[3], sx[3], sy[3], sz[3];
-						int nx = thaw_water_image_axis(k, near, 0, xi.x,
-									       xj.x, cx_, sx);
-						int ny = thaw_water_image_axis(k, near, 1, xi.y,
-									       xj.y, cy_, sy);
-						int nz = thaw_water_image_axis(k, near, 2, xi.z,
-									       xj.z, cz_, sz);
-						for (int oz = 0; oz < nz; oz++)
-							for (int oy = 0; oy < ny; oy++)
-								for (int ox = (oy || oz) ? 0 : 1;
-								     ox < nx; ox++) {
-									d = thaw_f3_sub(
-										xi,
-										thaw_f3_make(
-											cx_[ox],
-											cy_[oy],
-											cz_[oz]));
-									r2 = thaw_f3_dot(d, d);
-									if (r2 < k->radius2)
-										wj += thaw_water_w(
-											k, r2);
-								}
-					}
-					water += (float)pvq[j] * wj;
-				}
+	struct thaw_water_cells it = thaw_water_cells_around(k, xi, 1);
+	for (thaw_i32 c; (c = thaw_water_cells_next(k, xi, k->radius2, &it)) >= 0;) {
+		for (thaw_u32 j = cell_start[c]; j < cell_start[c + 1]; j++) {
+			thaw_f3 xj = thaw_f3_load(pos, j), d = thaw_f3_sub(xi, xj);
+			float r2 = thaw_f3_dot(d, d);
+			if (r2 >= k->radius2)
+				continue;
+			float wj = thaw_water_w(k, r2);
+			if (near) {
+				float cx[3], cy[3], cz[3], sx[3], sy[3], sz[3];
+				int nx = thaw_water_image_axis(k, near, 0, xi.x, xj.x, cx, sx);
+				int ny = thaw_water_image_axis(k, near, 1, xi.y, xj.y, cy, sy);
+				int nz = thaw_water_image_axis(k, near, 2, xi.z, xj.z, cz, sz);
+				for (int oz = 0; oz < nz; oz++)
+					for (int oy = 0; oy < ny; oy++)
+						for (int ox = (oy || oz) ? 0 : 1; ox < nx; ox++) {
+							d = thaw_f3_sub(xi,
+									thaw_f3_make(cx[ox], cy[oy],
+										     cz[oz]));
+							r2 = thaw_f3_dot(d, d);
+							if (r2 < k->radius2)
+								wj += thaw_water_w(k, r2);
+						}
 			}
+			water += (float)pvq[j] * wj;
+		}
+	}
 	float rho = water * k->mass_q;
-	thaw_i32 x0, x1, y0, y1, z0, z1;
-	thaw_water_ice_range(k, xi.x, 0, &x0, &x1);
-	thaw_water_ice_range(k, xi.y, 1, &y0, &y1);
-	thaw_water_ice_range(k, xi.z, 2, &z0, &z1);
 	float ice = 0.0f;
-	for (thaw_i32 z = z0; z <= z1; z++)
-		for (thaw_i32 y = y0; y <= y1; y++)
-			for (thaw_i32 x = x0; x <= x1; x++) {
-				if (thaw_water_ice_at(k, cell, alive, x, y, z) < 0)
-					continue;
-				thaw_f3 d = thaw_f3_sub(xi, thaw_water_cell_centre(k, x, y, z));
-				float r2 = thaw_f3_dot(d, d);
-				if (r2 < k->radius2)
-					ice += thaw_water_w(k, r2);
-			}
+	struct thaw_water_ices it_ice = thaw_water_ices_around(k, xi, k->radius);
+	for (thaw_f3 d; thaw_water_ices_next(k, cell, alive, xi, &it_ice, &d);) {
+		float r2 = thaw_f3_dot(d, d);
+		if (r2 < k->radius2)
+			ice += thaw_water_w(k, r2);
+	}
 	rho += ice * k->mass_ice;
 	density[i] = rho;
 	prho2[i] = thaw_water_eos(k, rho) / (rho * rho);
@@ -365,97 +427,71 @@ THAW_KFN void thaw_water_force(const struct thaw_water_k *k, thaw_u32 i,
 	thaw_f3 xi = thaw_f3_load(pos, i), vi = thaw_f3_load(vel, i);
 	float rho_i = density[i], pr_i = prho2[i], inv_rho_i = 1.0f / rho_i;
 	int tension = !(k->flags & THAW_WATER_NO_TENSION);
-	thaw_i32 cx = thaw_water_grid_coord(k, xi.x, 0), cy = thaw_water_grid_coord(k, xi.y, 1);
-	thaw_i32 cz = thaw_water_grid_coord(k, xi.z, 2);
 	thaw_i32 near = thaw_water_near_walls(k, xi);
 	thaw_f3 acc = thaw_f3_make(0.0f, 0.0f, 0.0f);
-	for (thaw_i32 z = cz - 1; z <= cz + 1; z++)
-		for (thaw_i32 y = cy - 1; y <= cy + 1; y++)
-			for (thaw_i32 x = cx - 1; x <= cx + 1; x++) {
-				thaw_i32 c = thaw_water_cell_near(k, xi, x, y, z, k->radius2);
-				if (c < 0)
-					continue;
-				for (thaw_u32 j = cell_start[c]; j < cell_start[c + 1]; j++) {
-					thaw_f3 xj = thaw_f3_load(pos, j),
-						vj = thaw_f3_load(vel, j);
-					thaw_f3 d = thaw_f3_sub(xi, xj);
-					float r2 = thaw_f3_dot(d, d);
-					if (r2 >= k->radius2)
-						continue;
-					float m = (float)pvq[j] * k->mass_q;
-					float pij = pr_i + prho2[j],
-					      nij = inv_rho_i + 1.0f / density[j];
-					/* images: pressure and viscosity, no tension */
-					if (near)
-						acc = thaw_f3_add(
-							acc, thaw_water_image_force(k, near, xi, vi,
-										    xj, vj, m * pij,
-										    m * nij));
-					if (j == i)
-						continue;
-					if (r2 < k->tie2) {
-						d = thaw_water_tie(k, i, j);
-						r2 = thaw_f3_dot(d, d);
-					}
-					float g = thaw_water_grad(k, r2);
-					/* pressure, Eq. 3.13's f_press */
-					acc = thaw_f3_add(acc, thaw_f3_scale(d, m * pij * g));
-					/* viscosity (Morris), Eq. 3.13's f_vis */
-					float visc = m * k->nu * nij * g * (r2 / (r2 + k->eta2));
-					thaw_f3 vij = thaw_f3_sub(vi, vj);
-					acc = thaw_f3_sub(acc, thaw_f3_scale(vij, visc));
-					float r = sqrtf(r2);
-					/* Eq. 3.14, water-water, regularised and tapered */
-					if (tension) {
-						float q = 1.0f - r * k->inv_radius;
-						acc = thaw_f3_sub(
-							acc,
-							thaw_f3_scale(d, k->k_water * q * q /
-										 (r2 + k->eps2)));
-					}
-					if (r < k->water_r0) {
-						float vn = thaw_f3_dot(vij, d) / r;
-						float rep = thaw_water_contact(r, k->water_r0,
-									       k->water_a,
-									       k->water_damp, vn);
-						acc = thaw_f3_add(acc, thaw_f3_scale(d, rep / r));
-					}
-				}
-			}
-	thaw_i32 x0, x1, y0, y1, z0, z1;
-	thaw_water_ice_range(k, xi.x, 0, &x0, &x1);
-	thaw_water_ice_range(k, xi.y, 1, &y0, &y1);
-	thaw_water_ice_range(k, xi.z, 2, &z0, &z1);
-	float visc_ice = k->mass_ice * k->nu * (inv_rho_i + 1.0f / k->rho0);
-	for (thaw_i32 z = z0; z <= z1; z++)
-		for (thaw_i32 y = y0; y <= y1; y++)
-			for (thaw_i32 x = x0; x <= x1; x++) {
-				if (thaw_water_ice_at(k, cell, alive, x, y, z) < 0)
-					continue;
-				thaw_f3 d = thaw_f3_sub(xi, thaw_water_cell_centre(k, x, y, z));
-				float r2 = thaw_f3_dot(d, d);
-				if (r2 >= k->radius2)
-					continue;
-				float g = thaw_water_grad(k, r2), r = sqrtf(r2);
+	struct thaw_water_cells it = thaw_water_cells_around(k, xi, 1);
+	for (thaw_i32 c; (c = thaw_water_cells_next(k, xi, k->radius2, &it)) >= 0;) {
+		for (thaw_u32 j = cell_start[c]; j < cell_start[c + 1]; j++) {
+			thaw_f3 xj = thaw_f3_load(pos, j), vj = thaw_f3_load(vel, j);
+			thaw_f3 d = thaw_f3_sub(xi, xj);
+			float r2 = thaw_f3_dot(d, d);
+			if (r2 >= k->radius2)
+				continue;
+			float m = (float)pvq[j] * k->mass_q;
+			float pij = pr_i + prho2[j], nij = inv_rho_i + 1.0f / density[j];
+			/* images: pressure and viscosity, no tension */
+			if (near)
 				acc = thaw_f3_add(acc,
-						  thaw_f3_scale(d, k->mass_ice * 2.0f * pr_i * g));
-				acc = thaw_f3_sub(
-					acc,
-					thaw_f3_scale(vi, visc_ice * g * (r2 / (r2 + k->eta2))));
-				if (tension) {
-					float q = 1.0f - r * k->inv_radius;
-					/* Eq. 3.14, water-ice */
-					acc = thaw_f3_sub(acc,
-							  thaw_f3_scale(d, k->k_ice * q * q /
-										   (r2 + k->eps2)));
-				}
-				if (r < k->ice_r0 && r > 0.0f) {
-					float rep = thaw_water_contact(r, k->ice_r0, k->ice_a,
-								       k->ice_damp,
-								       thaw_f3_dot(vi, d) / r);
-					acc = thaw_f3_add(acc, thaw_f3_scale(d, rep / r));
-				}
+						  thaw_water_image_force(k, near, xi, vi, xj, vj,
+									 m * pij, m * nij));
+			if (j == i)
+				continue;
+			if (r2 < k->tie2) {
+				d = thaw_water_tie(k, i, j);
+				r2 = thaw_f3_dot(d, d);
 			}
+			float g = thaw_water_grad(k, r2);
+			/* pressure, Eq. 3.13's f_press */
+			acc = thaw_f3_add(acc, thaw_f3_scale(d, m * pij * g));
+			/* viscosity (Morris), Eq. 3.13's f_vis */
+			float visc = m * k->nu * nij * g * (r2 / (r2 + k->eta2));
+			thaw_f3 vij = thaw_f3_sub(vi, vj);
+			acc = thaw_f3_sub(acc, thaw_f3_scale(vij, visc));
+			float r = sqrtf(r2);
+			/* Eq. 3.14, water-water, regularised and tapered */
+			if (tension) {
+				float q = 1.0f - r * k->inv_radius;
+				acc = thaw_f3_sub(
+					acc, thaw_f3_scale(d, k->k_water * q * q / (r2 + k->eps2)));
+			}
+			if (r < k->water_r0) {
+				float vn = thaw_f3_dot(vij, d) / r;
+				float rep = thaw_water_contact(r, k->water_r0, k->water_a,
+							       k->water_damp, vn);
+				acc = thaw_f3_add(acc, thaw_f3_scale(d, rep / r));
+			}
+		}
+	}
+	float visc_ice = k->mass_ice * k->nu * (inv_rho_i + 1.0f / k->rho0);
+	struct thaw_water_ices it_ice = thaw_water_ices_around(k, xi, k->radius);
+	for (thaw_f3 d; thaw_water_ices_next(k, cell, alive, xi, &it_ice, &d);) {
+		float r2 = thaw_f3_dot(d, d);
+		if (r2 >= k->radius2)
+			continue;
+		float g = thaw_water_grad(k, r2), r = sqrtf(r2);
+		acc = thaw_f3_add(acc, thaw_f3_scale(d, k->mass_ice * 2.0f * pr_i * g));
+		acc = thaw_f3_sub(acc, thaw_f3_scale(vi, visc_ice * g * (r2 / (r2 + k->eta2))));
+		if (tension) {
+			float q = 1.0f - r * k->inv_radius;
+			/* Eq. 3.14, water-ice */
+			acc = thaw_f3_sub(acc, thaw_f3_scale(d, k->k_ice * q * q / (r2 + k->eps2)));
+		}
+		if (r < k->ice_r0 && r > 0.0f) {
+			float rep = thaw_water_contact(r, k->ice_r0, k->ice_a, k->ice_damp,
+						       thaw_f3_dot(vi, d) / r);
+			acc = thaw_f3_add(acc, thaw_f3_scale(d, rep / r));
+		}
+	}
 	/* Walls: the images push through the pressure; the contact repulsion
 	 * holds particles that have none (alone, at the surface) off. */
 	float wall[3] = {0.0f, 0.0f, 0.0f};

@@ -419,68 +419,59 @@ static enum thaw_status read_uint(struct thaw_water_cl *wc, cl_mem m, size_t ind
 	return thaw_cl_check(rc, "clEnqueueReadBuffer (water count)", err);
 }
 
+/* The CL path's parts of water_step: be is the struct thaw_water_cl. */
+static enum thaw_status cl_virtual(void *be, const struct thaw_water_k *k, uint32_t *counter,
+				   struct thaw_error *err)
+{
+	struct thaw_water_cl *wc = be;
+	cl_uint n = wc->shadow.count;
+	enum thaw_status rc;
+	if ((rc = fill_uint(wc, wc->counter, n, 1, err)) || (rc = virtual_water(wc, k, err)) ||
+	    (rc = read_uint(wc, wc->counter, 0, &n, err)))
+		return rc;
+	*counter = n;
+	return THAW_OK;
+}
+
+static enum thaw_status cl_sph(void *be, const struct thaw_water_k *k, int substeps,
+			       struct water_timing *t, struct thaw_error *err)
+{
+	return water_cl_sph(be, k, substeps, t, err);
+}
+
+static enum thaw_status cl_coast(void *be, const struct thaw_water_k *k, uint32_t slots,
+				 float remaining, int max_rounds, struct thaw_water_stats *st,
+				 struct thaw_error *err)
+{
+	return coast(be, k, slots, remaining, max_rounds, st, err);
+}
+
+/* The spheres the tracer draws, and the live count from the last sort's
+ * grand total (none ran without substeps). */
+static enum thaw_status cl_settle(void *be, const struct thaw_water_k *k, uint32_t slots,
+				  int substeps, uint32_t *live, struct thaw_error *err)
+{
+	struct thaw_water_cl *wc = be;
+	cl_uint n = slots, count = slots;
+	enum thaw_status rc;
+	if ((rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_SPHERES], n, err, THAW_CL_ARG(*k),
+				 THAW_CL_ARG(n), THAW_CL_ARG(wc->pos[wc->pi]),
+				 THAW_CL_ARG(wc->pvq[wc->qi]), THAW_CL_ARG(wc->spheres))) ||
+	    (substeps && (rc = read_uint(wc, wc->cell_start, k->ncells, &count, err))))
+		return rc;
+	*live = count;
+	return THAW_OK;
+}
+
+static const struct water_ops cl_ops = {cl_virtual, cl_sph, cl_coast, cl_settle, 0};
+
 enum thaw_status thaw_water_cl_step(struct thaw_water_cl *wc, float dt,
 				    struct thaw_water_stats *stats, struct thaw_error *err)
 {
-	struct thaw_water_stats st = {0};
 	if (!wc || !(dt >= 0.0f) || !isfinite(dt))
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
 				      "water: need a context and a finite dt >= 0 (got %g s)", dt);
-	struct thaw_water *w = &wc->shadow;
-	struct thaw_water_k k = wc->base;
-	int substeps;
-	water_setup_call(&k, w, dt, &substeps);
-	enum thaw_status rc;
-	if (dt > 0.0f) {
-		double t0 = thaw_now_ms();
-		cl_uint counter = w->count;
-		if (w->ice_count) {
-			if ((rc = fill_uint(wc, wc->counter, w->count, 1, err)) ||
-			    (rc = virtual_water(wc, &k, err)) ||
-			    (rc = read_uint(wc, wc->counter, 0, &counter, err)))
-				return rc;
-		}
-		uint32_t made = counter - w->count;
-		w->count = counter < k.capacity ? counter : k.capacity;
-		st.refused = counter - w->count;
-		st.created = made - st.refused;
-		double t1 = thaw_now_ms();
-		st.virtual_ms = t1 - t0;
-		uint32_t slots = w->count;
-		if ((rc = water_cl_sph(wc, &k, substeps, NULL, err)))
-			return rc;
-		float remaining = water_coast_time(w, &k, dt, substeps);
-		if (remaining > 0.0f && slots) {
-			double t2 = thaw_now_ms();
-			if ((rc = coast(wc, &k, slots, remaining, water_coast_rounds(w, substeps),
-					&st, err)))
-				return rc;
-			st.coast_ms = thaw_now_ms() - t2;
-		}
-		if (slots) {
-			cl_uint live = slots;
-			if ((rc = THAW_CL_LAUNCH(
-				     wc->cl, wc->kern[K_SPHERES], slots, err, THAW_CL_ARG(k),
-				     THAW_CL_ARG(slots), THAW_CL_ARG(wc->pos[wc->pi]),
-				     THAW_CL_ARG(wc->pvq[wc->qi]), THAW_CL_ARG(wc->spheres))) ||
-			    (substeps &&
-			     (rc = read_uint(wc, wc->cell_start, k.ncells, &live, err))))
-				return rc;
-			w->count = live;
-		}
-		st.absorbed = slots - w->count;
-		/* the coasting's first read waits for the substeps: its time is in
-		 * coast_ms, not here */
-		st.sph_ms = thaw_now_ms() - t1 - st.coast_ms;
-		w->calls++;
-	}
-	st.particles = w->count;
-	st.substeps = substeps;
-	st.substep_dt = k.dt;
-	st.sph_time = (float)(substeps * (double)k.dt);
-	if (stats)
-		*stats = st;
-	return THAW_OK;
+	return water_step(&cl_ops, wc, &wc->shadow, &wc->base, dt, stats, err);
 }
 
 enum thaw_status thaw_water_cl_read(struct thaw_water_cl *wc, struct thaw_water *w,

@@ -68,6 +68,36 @@ struct water_timing {
 	int substeps;
 };
 
+/*
+ * The parts of a water call, one table per path (water_ref.c, water_cl.c);
+ * water_step runs them in the one order.  be is the path's state.
+ *   virtual_water  thesis 3.4 on the ice; *counter: the particle slots
+ *                  asked for (created or refused), from w->count
+ *   sph            `substeps` substeps of k->dt, timing each part into t
+ *                  when t is given (t is given only when `timed`)
+ *   coast          free drops on the first `slots` slots, for `remaining` s
+ *   settle         after the substeps and coasting: *live, the slots left
+ *                  once the gone are dropped (the path's last sort's count)
+ */
+struct water_ops {
+	enum thaw_status (*virtual_water)(void *be, const struct thaw_water_k *k, uint32_t *counter,
+					  struct thaw_error *err);
+	enum thaw_status (*sph)(void *be, const struct thaw_water_k *k, int substeps,
+				struct water_timing *t, struct thaw_error *err);
+	enum thaw_status (*coast)(void *be, const struct thaw_water_k *k, uint32_t slots,
+				  float remaining, int max_rounds, struct thaw_water_stats *st,
+				  struct thaw_error *err);
+	enum thaw_status (*settle)(void *be, const struct thaw_water_k *k, uint32_t slots,
+				   int substeps, uint32_t *live, struct thaw_error *err);
+	int timed; /* sph keeps per-part times (the C twin: they cost nothing) */
+};
+
+/* One water call of dt on w (the path's counters: the host state, or the
+ * CL path's shadow) with the constants base. */
+enum thaw_status water_step(const struct water_ops *ops, void *be, struct thaw_water *w,
+			    const struct thaw_water_k *base, float dt,
+			    struct thaw_water_stats *stats, struct thaw_error *err);
+
 /* C twin: `substeps` SPH substeps of k.dt on w's particles (no virtual
  * water), timing each part into t (may be NULL). */
 void water_ref_sph(struct thaw_water *w, const struct thaw_ice *ice, const struct thaw_water_k *k,

@@ -12,10 +12,10 @@
 static const uint8_t no_alive[1] = {0};
 static const int32_t no_cell[1] = {-1};
 
-/* Thesis 3.4 once per call; returns creations asked for (some may have
- * been refused) in *asked. */
+/* Thesis 3.4 once per call; *counter gets the slots asked for (some may
+ * be past the capacity: refused). */
 static void virtual_water(struct thaw_water *w, struct thaw_ice *ice, const struct thaw_water_k *k,
-			  struct thaw_water_stats *st)
+			  uint32_t *counter_out)
 {
 	struct thaw_water_work *wk = w->work;
 	uint32_t n = w->ice_count, counter = w->count;
@@ -40,8 +40,8 @@ static void virtual_water(struct thaw_water *w, struct thaw_ice *ice, const stru
 	/* water_absorb */
 	if (!(k->flags & THAW_WATER_NO_TRANSFER))
 		for (uint32_t p = 0; p < k->count0; p++)
-			st->absorbed += (uint32_t)thaw_water_absorb(k, p, w->pos, w->vel, w->vq,
-								    ice->cell, ice->alive, delta);
+			thaw_water_absorb(k, p, w->pos, w->vel, w->vq, ice->cell, ice->alive,
+					  delta);
 	/* water_apply */
 	for (uint32_t i = 0; i < n; i++) {
 		vq[i] += delta[i];
@@ -78,10 +78,7 @@ static void virtual_water(struct thaw_water *w, struct thaw_ice *ice, const stru
 		vq[i] = q;
 		ice->water[i] = (float)q * k->quantum;
 	}
-	uint32_t made = counter - w->count;
-	w->count = counter < k->capacity ? counter : k->capacity;
-	st->refused = counter - w->count;
-	st->created = made - st->refused;
+	*counter_out = counter;
 }
 
 /* One counting sort of the particles into grid-cell order (gone ones
@@ -153,24 +150,6 @@ void water_ref_sph(struct thaw_water *w, const struct thaw_ice *ice, const struc
 	}
 }
 
-float water_coast_time(const struct thaw_water *w, const struct thaw_water_k *k, float dt,
-		       int substeps)
-{
-	if (w->params.flags & THAW_WATER_NO_COAST)
-		return 0.0f;
-	/* water_setup_call's rule: capped when n dt_max falls short of dt by
-	 * more than its 1e-6; an uncapped call's n (dt/n) is dt up to one
-	 * rounding, and coasting for that would be a round for nothing */
-	double sph = (double)substeps * k->dt;
-	return sph < (double)dt * (1.0 - 1e-6) ? (float)((double)dt - sph) : 0.0f;
-}
-
-int water_coast_rounds(const struct thaw_water *w, int substeps)
-{
-	int n = substeps > 1 ? substeps : 1;
-	return n < w->params.max_coast_rounds ? n : w->params.max_coast_rounds;
-}
-
 /* Coasting (shared/water_coast.h): rounds of a sort and one pass, until a
  * round moves nothing or max_rounds.  The clocks start at -remaining
  * (not coasted yet) and follow the sort's permutation (sorted[]). */
@@ -203,10 +182,54 @@ static void coast(struct thaw_water *w, const struct thaw_ice *ice, const struct
 	st->coast_rounds = rounds;
 }
 
+/* The C twin's parts of water_step: be is a struct ref. */
+struct ref {
+	struct thaw_ice *ice;
+	struct thaw_water *w;
+};
+
+static enum thaw_status ref_virtual(void *be, const struct thaw_water_k *k, uint32_t *counter,
+				    struct thaw_error *err)
+{
+	(void)err;
+	struct ref *r = be;
+	virtual_water(r->w, r->ice, k, counter);
+	return THAW_OK;
+}
+
+static enum thaw_status ref_sph(void *be, const struct thaw_water_k *k, int substeps,
+				struct water_timing *t, struct thaw_error *err)
+{
+	(void)err;
+	struct ref *r = be;
+	water_ref_sph(r->w, r->ice, k, substeps, t);
+	return THAW_OK;
+}
+
+static enum thaw_status ref_coast(void *be, const struct thaw_water_k *k, uint32_t slots,
+				  float remaining, int max_rounds, struct thaw_water_stats *st,
+				  struct thaw_error *err)
+{
+	(void)err;
+	(void)slots; /* w->count: the host knows what SPH absorbed */
+	struct ref *r = be;
+	coast(r->w, r->ice, k, remaining, max_rounds, st);
+	return THAW_OK;
+}
+
+static enum thaw_status ref_settle(void *be, const struct thaw_water_k *k, uint32_t slots,
+				   int substeps, uint32_t *live, struct thaw_error *err)
+{
+	(void)k, (void)slots, (void)substeps, (void)err;
+	*live = ((struct ref *)be)->w->count; /* the sorts dropped the gone */
+	return THAW_OK;
+}
+
+static const struct water_ops ref_ops = {ref_virtual, ref_sph, ref_coast, ref_settle, 1};
+
 enum thaw_status thaw_water_step_ref(struct thaw_ice *ice, struct thaw_water *w, float dt,
 				     struct thaw_water_stats *stats, struct thaw_error *err)
 {
-	struct thaw_water_stats st = {0};
 	if (!w || !(dt >= 0.0f) || !isfinite(dt))
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
 				      "water: need a state and a finite dt >= 0 (got %g s)", dt);
@@ -214,34 +237,6 @@ enum thaw_status thaw_water_step_ref(struct thaw_ice *ice, struct thaw_water *w,
 		return thaw_error_set(
 			err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
 			"water: the ice does not match the one the state was made for");
-	struct thaw_water_k k = w->work->base;
-	int substeps;
-	water_setup_call(&k, w, dt, &substeps);
-	if (dt > 0.0f) {
-		double t0 = thaw_now_ms();
-		if (w->ice_count)
-			virtual_water(w, ice, &k, &st);
-		st.virtual_ms = thaw_now_ms() - t0;
-		struct water_timing t = {0};
-		uint32_t slots = w->count;
-		water_ref_sph(w, ice, &k, substeps, &t);
-		st.neighbour_ms = t.neighbour_ms;
-		st.sph_ms = t.sph_ms;
-		float remaining = water_coast_time(w, &k, dt, substeps);
-		/* on the slots before SPH, as the CL path does (it does not know
-		 * how many SPH absorbed without a read) */
-		if (remaining > 0.0f && slots) {
-			double t1 = thaw_now_ms();
-			coast(w, ice, &k, remaining, water_coast_rounds(w, substeps), &st);
-			st.coast_ms = thaw_now_ms() - t1;
-		}
-		w->calls++;
-	}
-	st.particles = w->count;
-	st.substeps = substeps;
-	st.substep_dt = k.dt;
-	st.sph_time = (float)(substeps * (double)k.dt);
-	if (stats)
-		*stats = st;
-	return THAW_OK;
+	struct ref r = {ice, w};
+	return water_step(&ref_ops, &r, w, &w->work->base, dt, stats, err);
 }
