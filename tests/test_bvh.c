@@ -476,14 +476,14 @@ static void test_ray_tri(void)
 }
 
 /* RAY_COUNT rays from around the cube towards points inside it; one in ten
- * is axis-aligned, so the slab test sees (near-)infinite inverse directions.
- * The tree's walk must find what brute force finds, at the same t. */
-static void test_rays(const float *v, uint32_t n, const char *what)
+ * is axis-aligned, so the slab test sees (near-)infinite inverse directions;
+ * with starts (the spheres), one in five starts at a sphere's centre,
+ * inside it (and often inside its neighbours), where the nearest hit is a
+ * far side.  The tree's walk (ft) must find what brute force (fb, a chain)
+ * finds, at the same t. */
+static void compare_rays(const struct thaw_trace_frame *ft, const struct thaw_trace_frame *fb,
+			 int want, const float *starts, uint32_t n, const char *what)
 {
-	float lo[3], hi[3];
-	soup_bounds(v, n, lo, hi);
-	struct thaw_bvh_node *nodes = build(v, n, lo, hi), *chain = chain_nodes(n, lo, hi);
-	struct thaw_trace_frame ft = tri_frame(v, n, nodes), fb = tri_frame(v, n, chain);
 	uint32_t hits = 0, miss_match = 0, t_bad = 0, probe_bad = 0;
 	for (int r = 0; r < RAY_COUNT; r++) {
 		float o[3], d[3], tb = 0, tv = 0;
@@ -491,14 +491,21 @@ static void test_rays(const float *v, uint32_t n, const char *what)
 			o[a] = -0.5f + 2.0f * frand();
 			d[a] = (0.1f + 0.8f * frand()) - o[a];
 		}
+		if (starts && r % 5 == 1) {
+			uint32_t from = (uint32_t)(frand() * (float)n) % n;
+			for (int a = 0; a < 3; a++) {
+				o[a] = starts[4 * from + a];
+				d[a] = frand() - 0.5f;
+			}
+		}
 		if (r % 10 == 0) {
 			int axis = r / 10 % 3;
 			for (int a = 0; a < 3; a++)
 				d[a] = a == axis ? (r % 20 ? 1.0f : -1.0f) : 0.0f;
 			o[axis] = r % 20 ? -1.0f : 2.0f;
 		}
-		int hb = probe(&fb, o, d, THAW_TRACE_END_ICE, &tb);
-		int hv = probe(&ft, o, d, THAW_TRACE_END_ICE, &tv);
+		int hb = probe(fb, o, d, want, &tb);
+		int hv = probe(ft, o, d, want, &tv);
 		if (hb < 0 || hv < 0) {
 			probe_bad++;
 			continue;
@@ -516,11 +523,19 @@ static void test_rays(const float *v, uint32_t n, const char *what)
 	CHECK(hits > RAY_COUNT / 10); /* the test means nothing if all miss */
 	CHECK(miss_match == 0);
 	CHECK(t_bad == 0);
+}
+
+static void test_rays(const float *v, uint32_t n, const char *what)
+{
+	float lo[3], hi[3];
+	soup_bounds(v, n, lo, hi);
+	struct thaw_bvh_node *nodes = build(v, n, lo, hi), *chain = chain_nodes(n, lo, hi);
+	struct thaw_trace_frame ft = tri_frame(v, n, nodes), fb = tri_frame(v, n, chain);
+	compare_rays(&ft, &fb, THAW_TRACE_END_ICE, NULL, n, what);
 	free(chain);
 	free(nodes);
 }
 
-/* n spheres with centres in [0.1, 0.9]^3 and radii in [0, rmax). */
 static float *make_spheres(uint32_t n, float rmax)
 {
 	float *s = calloc(4 * (size_t)n + 1, sizeof(float));
@@ -671,54 +686,13 @@ static void test_sphere_trees(void)
 	free(s);
 }
 
-/* RAY_COUNT rays as in test_rays; one in five starts at a sphere's centre,
- * inside it (and often inside its neighbours), where the nearest hit is a
- * far side. */
 static void test_sphere_rays(const float *s, uint32_t n, const char *what)
 {
 	float lo[3], hi[3];
 	sphere_bounds(s, n, lo, hi);
 	struct thaw_bvh_node *nodes = build_spheres(s, n, lo, hi), *chain = chain_nodes(n, lo, hi);
 	struct thaw_trace_frame ft = sphere_frame(s, n, nodes), fb = sphere_frame(s, n, chain);
-	uint32_t hits = 0, miss_match = 0, t_bad = 0, probe_bad = 0;
-	for (int r = 0; r < RAY_COUNT; r++) {
-		float o[3], d[3], tb = 0, tv = 0;
-		for (int a = 0; a < 3; a++) {
-			o[a] = -0.5f + 2.0f * frand();
-			d[a] = (0.1f + 0.8f * frand()) - o[a];
-		}
-		if (r % 5 == 1) {
-			uint32_t from = (uint32_t)(frand() * (float)n) % n;
-			for (int a = 0; a < 3; a++) {
-				o[a] = s[4 * from + a];
-				d[a] = frand() - 0.5f;
-			}
-		}
-		if (r % 10 == 0) {
-			int axis = r / 10 % 3;
-			for (int a = 0; a < 3; a++)
-				d[a] = a == axis ? (r % 20 ? 1.0f : -1.0f) : 0.0f;
-			o[axis] = r % 20 ? -1.0f : 2.0f;
-		}
-		int hb = probe(&fb, o, d, THAW_TRACE_END_WATER, &tb);
-		int hv = probe(&ft, o, d, THAW_TRACE_END_WATER, &tv);
-		if (hb < 0 || hv < 0) {
-			probe_bad++;
-			continue;
-		}
-		hits += hb;
-		if (hb != hv) {
-			miss_match++;
-			continue;
-		}
-		if (hb)
-			t_bad += !(fabs((double)tv - tb) <= RAY_T_TOL);
-	}
-	fprintf(stderr, "%s: %u of %d rays hit\n", what, hits, RAY_COUNT);
-	CHECK(probe_bad == 0);
-	CHECK(hits > RAY_COUNT / 10);
-	CHECK(miss_match == 0);
-	CHECK(t_bad == 0);
+	compare_rays(&ft, &fb, THAW_TRACE_END_WATER, s, n, what);
 	free(chain);
 	free(nodes);
 }

@@ -25,6 +25,15 @@ static void part_offset(const struct thaw_ice *q, double h, const int64_t lo[3],
 		off[a] = (int64_t)nearbyint(q->origin[a] / h) - lo[a];
 }
 
+/* Part cell c on the merged lattice: its ijk in g3 and its index there. */
+static size_t merged_cell(const int32_t *c, const int64_t off[3], const int32_t dims[3],
+			  int32_t g3[3])
+{
+	for (int a = 0; a < 3; a++)
+		g3[a] = (int32_t)(c[a] + off[a]);
+	return (size_t)g3[0] + (size_t)dims[0] * ((size_t)g3[1] + (size_t)dims[1] * g3[2]);
+}
+
 enum thaw_status thaw_ice_merge(struct thaw_ice *const *parts, int n, struct thaw_ice **out,
 				struct thaw_error *err)
 {
@@ -86,10 +95,8 @@ enum thaw_status thaw_ice_merge(struct thaw_ice *const *parts, int n, struct tha
 		int64_t off[3];
 		part_offset(q, h, lo, off);
 		for (uint32_t i = 0; i < q->count; i++) {
-			const int32_t *c = q->ijk + 3 * (size_t)i;
-			size_t g = (size_t)(c[0] + off[0]) +
-				   (size_t)dims[0] * ((size_t)(c[1] + off[1]) +
-						      (size_t)dims[1] * (c[2] + off[2]));
+			int32_t g3[3];
+			size_t g = merged_cell(q->ijk + 3 * (size_t)i, off, dims, g3);
 			if (m->cell[g] == THAW_NBR_NONE)
 				m->cell[g] = (int32_t)count++;
 		}
@@ -111,11 +118,8 @@ enum thaw_status thaw_ice_merge(struct thaw_ice *const *parts, int n, struct tha
 		int64_t off[3];
 		part_offset(q, h, lo, off);
 		for (uint32_t i = 0; i < q->count; i++) {
-			const int32_t *c = q->ijk + 3 * (size_t)i;
-			int32_t g3[3] = {(int32_t)(c[0] + off[0]), (int32_t)(c[1] + off[1]),
-					 (int32_t)(c[2] + off[2])};
-			size_t g = (size_t)g3[0] +
-				   (size_t)dims[0] * ((size_t)g3[1] + (size_t)dims[1] * g3[2]);
+			int32_t g3[3];
+			size_t g = merged_cell(q->ijk + 3 * (size_t)i, off, dims, g3);
 			/* Claimed in the same order as above, so the owner is next. */
 			if (m->cell[g] != (int32_t)next)
 				continue;
