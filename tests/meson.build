@@ -7,6 +7,23 @@ if get_option('skip_is_failure')
   test_env.set('THAW_SKIP_IS_FAILURE', '1')
 endif
 
+# Metaballs along a ray (cl/shared/metaball.h), C and OpenCL.  The CL test
+# builds the embedded header with a kernel of its own.  The knob table of
+# docs/metaball.md: meson test --benchmark metaball_knobs.
+metaball_h_src = custom_target('metaball_h_src',
+  input: files('../cl/shared/metaball.h'), output: 'metaball_h_src.c',
+  depend_files: files('../cl/shared/kfn.h'),
+  command: [python, embed_py, '--name', 'thaw_test_metaball_source',
+            '-I', meson.project_source_root() / 'cl', '@INPUT@', '@OUTPUT@'])
+thaw_tests += [
+  ['metaball', files('test_metaball.c'), 'unit', [m_dep], []],
+  ['metaball_cl', [files('test_metaball_cl.c'), metaball_h_src], 'cl',
+   [thaw_clctx_dep, m_dep], []],
+]
+metaball_bench = executable('metaball_bench', files('test_metaball.c'),
+  include_directories: [thaw_inc, include_directories('.')], dependencies: [m_dep])
+benchmark('metaball_knobs', metaball_bench, args: ['--bench'], timeout: 600)
+
 thaw_test_exes = {}
 foreach t : thaw_tests
   exe = executable('test_' + t[0], t[1],
@@ -23,7 +40,7 @@ endforeach
 # (a failure under skip_is_failure), never 0 with the half dropped.
 skip_checked = ['scan_cl', 'thermal_cl', 'water_cl', 'surface_cl', 'bvh_cl', 'validation_conduction',
   'validation_air', 'validation_ablation', 'validation_energy', 'validation_extremes',
-  'validation_water_conservation']
+  'validation_water_conservation', 'metaball_cl']
 skip_exes = []
 skip_paths = []
 foreach n : skip_checked
