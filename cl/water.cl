@@ -150,7 +150,7 @@ __kernel void water_sort_cells(struct thaw_water_k k, __global const uint *cell_
 			       __global uint *sorted, __global const uint *tag)
 {
 	uint c = get_global_id(0);
-	if (c >= k.ncells)
+	if (c >= k.nbuckets)
 		return;
 	thaw_water_sort_cell(cell_start[c], cell_start[c + 1], sorted, tag);
 }
@@ -168,7 +168,7 @@ __kernel void water_reorder(struct thaw_water_k k, uint n, __global const uint *
 	uint s = get_global_id(0);
 	if (s >= n)
 		return;
-	if (s >= cell_start[k.ncells]) {
+	if (s >= cell_start[k.nbuckets]) {
 		pvq_out[s] = 0u;
 		return;
 	}
@@ -186,7 +186,7 @@ __kernel void water_density(struct thaw_water_k k, __global const float *pos,
 			    __global float *density, __global float *prho2)
 {
 	uint i = get_global_id(0);
-	if (i >= cell_start[k.ncells])
+	if (i >= cell_start[k.nbuckets])
 		return;
 	thaw_water_density(&k, i, pos, pvq, cell_start, cell, alive, density, prho2);
 }
@@ -200,7 +200,7 @@ __kernel void water_force(struct thaw_water_k k, __global const float *pos,
 			  __global float *vel_out)
 {
 	uint i = get_global_id(0);
-	if (i >= cell_start[k.ncells])
+	if (i >= cell_start[k.nbuckets])
 		return;
 	thaw_water_force(&k, i, pos, vel, pvq, density, prho2, cell_start, cell, alive, pos_out,
 			 vel_out);
@@ -228,7 +228,7 @@ __kernel void water_coast(struct thaw_water_k k, __global const float *pos,
 			  __global float *vel_out, __global uint *counter)
 {
 	uint i = get_global_id(0);
-	if (i >= cell_start[k.ncells])
+	if (i >= cell_start[k.nbuckets])
 		return;
 	clock_out[i] = thaw_water_coast(&k, i, clock_in[sorted[i]], pos, vel, cell_start, cell,
 					alive, pos_out, vel_out, counter);

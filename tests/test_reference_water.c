@@ -182,8 +182,8 @@ static int hand_grid(const struct thaw_water_k *k, int n, const struct pt *in, u
 		if (order[s] == which)
 			slot = s;
 	}
-	*cell_start = calloc((size_t)k->ncells + 2, sizeof(uint32_t));
-	for (uint32_t c = 0; c <= k->ncells + 1; c++)
+	*cell_start = calloc((size_t)k->nbuckets + 2, sizeof(uint32_t));
+	for (uint32_t c = 0; c <= k->nbuckets + 1; c++)
 		for (int i = 0; i < n; i++)
 			(*cell_start)[c] += key[i] < c;
 	return slot;

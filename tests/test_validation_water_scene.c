@@ -69,26 +69,30 @@
 #define FLOOR_SHARE_MIN 0.45
 /*
  * What the run measures, as docs/validation.md and docs/water.md quote it.
- * The run is deterministic, but SPH is chaotic: C built with FMA
+ * The run is deterministic, but SPH is chaotic.  The hashed neighbour
+ * table (docs/water.md), which orders a cell's particles by another slot
+ * order while the water is small, moved 7386 made to 7187, the floor's
+ * share from 55.7 % to 56.4 %, the virtual water from 25.8 % to 27.4 %,
+ * fastest 0.779 to 0.802 m/s, highest 3.01 to 3.04 cm.  C built with FMA
  * contraction (-march=native -ffp-contract=fast) made 7290 particles
  * instead of 7386, fastest 0.717 m/s instead of 0.779, highest 3.00 cm
  * instead of 3.01, 55.9 % on the floor instead of 55.7 %, 26.2 % virtual
  * instead of 25.8 % (and 2 particles above the top face, which fails the
  * check of none above: docs/water.md).  The bands are set by that:
- * - particles made 7386 +- 3 % (the melt: a 5 % change of the heat fails);
- * - the floor's share 55.7 % +- 2.5 points (Experiment 3; the 45 % floor
+ * - particles made 7187 +- 3 % (the melt: a 5 % change of the heat fails);
+ * - the floor's share 56.4 % +- 2.5 points (Experiment 3; the 45 % floor
  *   above is the thesis's claim, this the measured value);
- * - the virtual water still on the ice, 25.8 % of all the liquid,
+ * - the virtual water still on the ice, 27.4 % of all the liquid,
  *   +- 2.5 points;
  * - the live ice's top face, 31 of its 32 rows (2.91 cm), to half a row;
- * - the fastest particle 0.779 m/s and the highest 3.01 cm: extremes of
+ * - the fastest particle 0.802 m/s and the highest 3.04 cm: extremes of
  *   7000 drops, which rounding moves by 8 % and 0.3 mm; held to
  *   [0.65, 0.95] m/s (within the splash bound above) and [2.95, 3.10] cm.
  */
-#define MADE	      7386
+#define MADE	      7187
 #define MADE_REL      0.03
-#define FLOOR_SHARE   0.557
-#define VIRTUAL_SHARE 0.258
+#define FLOOR_SHARE   0.564
+#define VIRTUAL_SHARE 0.274
 #define SHARE_TOL     0.025
 #define TOP_FACE      0.0291f /* m */
 #define TOP_FACE_TOL  0.0004f /* m: under half a row of 0.94 mm */

@@ -399,6 +399,76 @@ static void test_floor_friction(void)
 	CHECK(fabsf(slip - SLIDE_V0) < SLIDE_KEEP);
 }
 
+/*
+ * The hashed neighbour grid: in a domain of far more cells than twice the
+ * water (a 2 m box of 1 cm particles: 83^3 cells), the table is 2^k
+ * buckets and many occupied cells share one.  Clumps of water spread over
+ * the box: each particle's SPH density after the sort must equal the
+ * brute-force sum over every pair within R (away from the walls: no
+ * images), so no neighbour is lost to a collision and none counted twice.
+ */
+static void test_hashed_grid(void)
+{
+	struct thaw_water_params p = {
+		.particle_volume = 1e-6f,
+		.bounds_max = {2.0f, 2.0f, 2.0f},
+		.capacity = 8192,
+		.flags = THAW_WATER_NO_TENSION,
+	};
+	struct thaw_water *w = NULL;
+	struct thaw_error err = {0};
+	CHECK_OK(thaw_water_create(NULL, &p, &w, &err));
+	enum { CLUMPS = 40, SIDE = 5, N = CLUMPS * SIDE * SIDE * SIDE };
+	float pos[3 * N];
+	unsigned rng = 7;
+	uint32_t n = 0;
+	for (int c = 0; c < CLUMPS; c++) {
+		float lo[3];
+		for (int a = 0; a < 3; a++)
+			lo[a] = 0.1f + 1.7f * (float)fixture_uniform(&rng);
+		int counts[3] = {SIDE, SIDE, SIDE};
+		n += fixture_water_box(lo, counts, w->dx, pos + 3 * n);
+	}
+	CHECK(n == N);
+	CHECK_OK(thaw_water_add(w, n, pos, NULL, NULL, &err));
+	w->grid_fit = w->count;
+	struct thaw_water_k k = w->work->base;
+	int sub;
+	water_setup_call(&k, w, w->dt_max, &sub);
+	/* the call's table, the smallest one the stage uses, and 16 buckets:
+	 * by the pigeonhole, cells among each particle's 27 share a bucket */
+	for (int table = 0; table < 3; table++) {
+		if (table == 1)
+			water_grid_fit(&k, 0);
+		if (table == 2)
+			k.nbuckets = 16, k.bucket_shift = 28;
+		CHECK(k.hashed && k.nbuckets * 32 < k.ncells);
+		water_ref_sph(w, NULL, &k, 1, NULL);
+		/* the density pass saw the positions before the force pass: pos2 */
+		const float *x = w->work->pos2;
+		double worst = 0.0;
+		for (uint32_t i = 0; i < w->count; i++) {
+			double sum = 0.0;
+			for (uint32_t j = 0; j < w->count; j++) {
+				thaw_f3 d = thaw_f3_sub(thaw_f3_load(x, i), thaw_f3_load(x, j));
+				float r2 = thaw_f3_dot(d, d);
+				if (r2 < k.radius2)
+					sum += (double)w->vq[j] * thaw_water_w(&k, r2);
+			}
+			double rho = sum * k.mass_q;
+			double e = fabs(w->work->density[i] - rho) / rho;
+			worst = e > worst ? e : worst;
+		}
+		fprintf(stderr,
+			"hashed grid: %u particles, %u buckets for %u cells, worst density "
+			"error %.2e\n",
+			w->count, k.nbuckets, k.ncells, worst);
+		CHECK(w->count == N);
+		CHECK(worst < 1e-5); /* float sums of ~60 terms in another order */
+	}
+	thaw_water_free(w);
+}
+
 int main(void)
 {
 	test_params();
@@ -409,6 +479,7 @@ int main(void)
 	test_downhill();
 	test_kernel();
 	test_floor_friction();
+	test_hashed_grid();
 	/* the pipeline's share of a frame's SPH budget per step */
 	CHECK(thaw_water_substeps_per_call(1000, 60) == 16);
 	CHECK(thaw_water_substeps_per_call(1000, 1) == 1000);

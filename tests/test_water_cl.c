@@ -158,13 +158,16 @@ static void test_ice(struct thaw_cl *cl, int ieee)
 	fixture_ice_free(ib);
 }
 
-static struct thaw_water *make_dam(void)
+/* A block of 8 x 8 x 4 at rest in a box xmax long: 0.1 m gives 90 grid
+ * cells (a slot each), 20 m 16,670, more than WATER_GRID_SLACK times the
+ * 1024-bucket table 256 particles get (hashed). */
+static struct thaw_water *make_dam(float xmax)
 {
 	struct thaw_error err = {0};
 	float dx = 0.005f;
 	struct thaw_water *w = NULL;
 	struct thaw_water_params p = {.particle_volume = dx * dx * dx,
-				      .bounds_max = {0.1f, 0.06f, 0.02f}};
+				      .bounds_max = {xmax, 0.06f, 0.02f}};
 	CHECK_OK(thaw_water_create(NULL, &p, &w, &err));
 	float lo[3] = {0, 0, 0}, *pos = calloc(3 * 8 * 8 * 4, sizeof(float));
 	int counts[3] = {8, 8, 4};
@@ -174,10 +177,10 @@ static struct thaw_water *make_dam(void)
 	return w;
 }
 
-static void test_water_alone(struct thaw_cl *cl, int ieee)
+static void test_water_alone(struct thaw_cl *cl, int ieee, float xmax)
 {
 	struct thaw_error err = {0};
-	struct thaw_water *wa = make_dam(), *wb = make_dam();
+	struct thaw_water *wa = make_dam(xmax), *wb = make_dam(xmax);
 	struct thaw_water_cl *wc = NULL;
 	CHECK_OK(thaw_water_cl_create(cl, NULL, NULL, wb, &wc, &err));
 	if (!wc)
@@ -193,7 +196,8 @@ static void test_water_alone(struct thaw_cl *cl, int ieee)
 	CHECK_OK(thaw_water_cl_read(wc, wb, &err));
 	if (ieee)
 		CHECK(max_pos_diff(wa, wb) <= POS_TOL_IEEE);
-	fprintf(stderr, "water alone: max position difference %.3g m\n", max_pos_diff(wa, wb));
+	fprintf(stderr, "water alone in %g m: max position difference %.3g m\n", xmax,
+		max_pos_diff(wa, wb));
 	thaw_water_cl_destroy(wc);
 	thaw_water_free(wa);
 	thaw_water_free(wb);
@@ -322,7 +326,8 @@ int main(void)
 	fprintf(stderr, "%s, correctly rounded divide/sqrt: %s\n", thaw_cl_describe(cl),
 		ieee ? "yes" : "no");
 	test_ice(cl, ieee);
-	test_water_alone(cl, ieee);
+	test_water_alone(cl, ieee, 0.1f);
+	test_water_alone(cl, ieee, 20.0f);
 	test_coast(cl, ieee);
 	thaw_water_cl_destroy(NULL);
 	thaw_cl_destroy(cl);

@@ -108,6 +108,13 @@ struct thaw_water_k {
 	float bmax[3];
 	thaw_i32 gdims[3]; /* neighbour grid cells per axis, cell edge = R */
 	thaw_u32 ncells;
+	/* The table the grid's cells are counted in (cell_start): a slot per
+	 * cell (hashed 0, nbuckets = ncells), or nbuckets = 2^(32 - shift)
+	 * slots a hash of the cell maps into, sized by the water, not the
+	 * domain (water_grid_fit). */
+	thaw_u32 nbuckets;
+	thaw_u32 bucket_shift;
+	thaw_i32 hashed;
 	thaw_u32 capacity; /* water particle slots */
 	thaw_i32 flags;
 };

@@ -77,8 +77,7 @@ THAW_KFN int thaw_water_image_axis(const struct thaw_water_k *k, thaw_i32 near, 
 	return n;
 }
 
-/* Grid cell of a position, clamped into the grid; the sort key of a live
- * particle (a gone one, pvq = 0, gets ncells and sorts last). */
+/* Grid cell of a position, clamped into the grid. */
 THAW_KFN thaw_i32 thaw_water_grid_coord(const struct thaw_water_k *k, float p, int axis)
 {
 	float u = (p - k->bmin[axis]) * k->inv_radius;
@@ -86,16 +85,29 @@ THAW_KFN thaw_i32 thaw_water_grid_coord(const struct thaw_water_k *k, float p, i
 	return (thaw_i32)u;
 }
 
-THAW_KFN thaw_u32 thaw_water_key(const struct thaw_water_k *k, thaw_u32 p,
-				 const THAW_GLOBAL float *pos, const THAW_GLOBAL thaw_u32 *pvq)
+THAW_KFN thaw_u32 thaw_water_cell_of(const struct thaw_water_k *k, thaw_f3 x)
 {
-	if (pvq[p] == 0)
-		return k->ncells;
-	thaw_f3 x = thaw_f3_load(pos, p);
 	thaw_u32 cx = (thaw_u32)thaw_water_grid_coord(k, x.x, 0);
 	thaw_u32 cy = (thaw_u32)thaw_water_grid_coord(k, x.y, 1);
 	thaw_u32 cz = (thaw_u32)thaw_water_grid_coord(k, x.z, 2);
 	return (cz * (thaw_u32)k->gdims[1] + cy) * (thaw_u32)k->gdims[0] + cx;
+}
+
+/* The slot of grid cell c in cell_start: c, or Knuth's multiplicative hash
+ * of it (the top bits of c * 2654435761 mod 2^32). */
+THAW_KFN thaw_u32 thaw_water_bucket(const struct thaw_water_k *k, thaw_u32 c)
+{
+	return k->hashed ? (c * 2654435761u) >> k->bucket_shift : c;
+}
+
+/* The sort key: the bucket of a live particle's cell; a gone one (pvq = 0)
+ * gets nbuckets and sorts last. */
+THAW_KFN thaw_u32 thaw_water_key(const struct thaw_water_k *k, thaw_u32 p,
+				 const THAW_GLOBAL float *pos, const THAW_GLOBAL thaw_u32 *pvq)
+{
+	if (pvq[p] == 0)
+		return k->nbuckets;
+	return thaw_water_bucket(k, thaw_water_cell_of(k, thaw_f3_load(pos, p)));
 }
 
 /* Distance^2 from x to grid cell (cx, cy, cz): the test that lets a
@@ -133,13 +145,14 @@ THAW_KFN thaw_i32 thaw_water_cell_near(const struct thaw_water_k *k, thaw_f3 x, 
  * nearest-drop search of coasting) prunes as it goes:
  *
  *   struct thaw_water_cells it = thaw_water_cells_around(k, x, 1);
- *   for (thaw_i32 c; (c = thaw_water_cells_next(k, x, k->radius2, &it)) >= 0;)
- *           for (thaw_u32 j = cell_start[c]; j < cell_start[c + 1]; j++) ...
+ *   for (thaw_i32 b; (b = thaw_water_cells_next(k, x, k->radius2, &it)) >= 0;)
+ *           for (thaw_u32 j = cell_start[b]; j < cell_start[b + 1]; j++) ...
  */
 struct thaw_water_cells {
 	thaw_i32 cx, cy, cz; /* x's own cell */
 	thaw_i32 reach;
 	thaw_i32 ox, oy, oz; /* the next cell's offset from it */
+	thaw_u32 cell;	     /* the cell last returned */
 };
 
 THAW_KFN struct thaw_water_cells thaw_water_cells_around(const struct thaw_water_k *k, thaw_f3 x,
@@ -154,7 +167,11 @@ THAW_KFN struct thaw_water_cells thaw_water_cells_around(const struct thaw_water
 	return it;
 }
 
-/* The next admitted cell's index into cell_start, or -1 after the last. */
+/* The next admitted cell's bucket (its slot in cell_start; the cell is in
+ * it->cell), or -1 after the last.  In a hashed table a bucket also holds
+ * other cells' particles, all farther than the grid's reach: a sum that
+ * must count each neighbour once keeps only those of it->cell
+ * (thaw_water_in_cell); a search for something within reach need not. */
 THAW_KFN thaw_i32 thaw_water_cells_next(const struct thaw_water_k *k, thaw_f3 x, float limit2,
 					struct thaw_water_cells *it)
 {
@@ -168,10 +185,19 @@ THAW_KFN thaw_i32 thaw_water_cells_next(const struct thaw_water_k *k, thaw_f3 x,
 				it->oz++;
 			}
 		}
-		if (c >= 0)
-			return c;
+		if (c >= 0) {
+			it->cell = (thaw_u32)c;
+			return (thaw_i32)thaw_water_bucket(k, (thaw_u32)c);
+		}
 	}
 	return -1;
+}
+
+/* Whether the particle at xj, as sorted, is in the iterator's cell. */
+THAW_KFN int thaw_water_in_cell(const struct thaw_water_k *k, const struct thaw_water_cells *it,
+				thaw_f3 xj)
+{
+	return !k->hashed || thaw_water_cell_of(k, xj) == it->cell;
 }
 
 /*
@@ -296,7 +322,7 @@ THAW_KFN void thaw_water_density(const struct thaw_water_k *k, thaw_u32 i,
 		for (thaw_u32 j = cell_start[c]; j < cell_start[c + 1]; j++) {
 			thaw_f3 xj = thaw_f3_load(pos, j), d = thaw_f3_sub(xi, xj);
 			float r2 = thaw_f3_dot(d, d);
-			if (r2 >= k->radius2)
+			if (r2 >= k->radius2 || !thaw_water_in_cell(k, &it, xj))
 				continue;
 			float wj = thaw_water_w(k, r2);
 			if (near) {
@@ -435,7 +461,7 @@ THAW_KFN void thaw_water_force(const struct thaw_water_k *k, thaw_u32 i,
 			thaw_f3 xj = thaw_f3_load(pos, j), vj = thaw_f3_load(vel, j);
 			thaw_f3 d = thaw_f3_sub(xi, xj);
 			float r2 = thaw_f3_dot(d, d);
-			if (r2 >= k->radius2)
+			if (r2 >= k->radius2 || !thaw_water_in_cell(k, &it, xj))
 				continue;
 			float m = (float)pvq[j] * k->mass_q;
 			float pij = pr_i + prho2[j], nij = inv_rho_i + 1.0f / density[j];

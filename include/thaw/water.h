@@ -136,6 +136,7 @@ struct thaw_water {
 	float dx, radius;   /* m: nominal spacing, support radius R */
 	float dt_max;	    /* s: the stable substep */
 	uint32_t calls;
+	uint32_t grid_fit;	      /* particles the neighbour grid's table was last sized for */
 	struct thaw_water_work *work; /* scratch of the C twin */
 };
 

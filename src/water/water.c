@@ -305,6 +305,7 @@ enum thaw_status water_setup(const struct water_lattice *lat, const struct thaw_
 	k->v_cap = (float)v_cap;
 	k->dt = (float)dt_max;
 	k->ncells = (thaw_u32)cells;
+	water_grid_fit(k, 0);
 	k->capacity = p.capacity;
 	k->flags = p.flags;
 
@@ -324,6 +325,7 @@ void water_setup_call(struct thaw_water_k *k, const struct thaw_water *w, float 
 	k->count0 = w->count;
 	double f = k->h_ice > 0.0f ? 1.0 - exp(-(double)w->params.flow_speed * dt / k->h_ice) : 0.0;
 	k->flow_q16 = (int32_t)fmin(floor(f * 65536.0), 65536.0);
+	water_grid_fit(k, w->grid_fit);
 	int n = 0;
 	k->dt = w->dt_max;
 	if (dt > 0.0f) {
@@ -337,6 +339,32 @@ void water_setup_call(struct thaw_water_k *k, const struct thaw_water *w, float 
 		}
 	}
 	*substeps = n;
+}
+
+void water_grid_fit(struct thaw_water_k *k, uint32_t n)
+{
+	uint32_t want = WATER_MIN_BUCKETS;
+	int bits = WATER_MIN_BUCKET_BITS;
+	while (want < k->ncells && want / 2 < n) {
+		want <<= 1;
+		bits++;
+	}
+	if ((uint64_t)want * WATER_GRID_SLACK >= k->ncells) {
+		k->hashed = 0;
+		k->nbuckets = k->ncells;
+		k->bucket_shift = 0;
+	} else {
+		k->hashed = 1;
+		k->nbuckets = want;
+		k->bucket_shift = (thaw_u32)(32 - bits);
+	}
+}
+
+uint32_t water_grid_slots(const struct thaw_water_k *base)
+{
+	struct thaw_water_k k = *base;
+	water_grid_fit(&k, base->capacity);
+	return k.nbuckets + 2;
 }
 
 uint32_t water_claim_count(const struct water_lattice *lat)
@@ -381,7 +409,7 @@ void thaw_water_free(struct thaw_water *w)
 static uint64_t create_bytes(const struct thaw_water *w, const struct thaw_water_work *wk)
 {
 	uint64_t cap = w->capacity, ni = (uint64_t)wk->lat.count + 1;
-	uint64_t nc = (uint64_t)wk->base.ncells + 2;
+	uint64_t nc = water_grid_slots(&wk->base);
 	uint64_t per_slot = 2 * 3 * (sizeof(*w->pos) + sizeof(*w->vel)) + 2 * sizeof(*w->vq) +
 			    sizeof(*wk->tag) + sizeof(*wk->tag2) + sizeof(*wk->key) +
 			    sizeof(*wk->sorted) + sizeof(*wk->density) + sizeof(*wk->prho2);
@@ -438,7 +466,7 @@ enum thaw_status thaw_water_create(const struct thaw_ice *ice, const struct thaw
 	enum thaw_status rc = water_setup(&wk->lat, p, w, &wk->base, err);
 	if (rc)
 		goto err_w;
-	size_t cap = w->capacity, ni = wk->lat.count, nc = (size_t)wk->base.ncells + 2;
+	size_t cap = w->capacity, ni = wk->lat.count, nc = water_grid_slots(&wk->base);
 	w->ice_count = (uint32_t)ni;
 	w->pos = calloc(3 * cap, sizeof(float));
 	w->vel = calloc(3 * cap, sizeof(float));

@@ -2,35 +2,57 @@
  * water_bench.c — `thaw bench water`: time per SPH substep against the
  * number of water particles, split into the neighbour grid (keys, scan,
  * counting sort, reorder) and the SPH passes (density, forces), for the C
- * twin and the CL path.  Water at rest in a box of 1 cm particles with a
- * free surface, no ice: the cost of the ice boundary depends on the scene,
- * not on the particle count.
+ * twin and the CL path.  Water at rest on the floor of a box of 1 cm
+ * particles with a free surface; with --ice N, a cube of about N ice
+ * particles (1 cm, frozen) stands beside it in the same box, touching
+ * the water along one face, so the table shows what the ice adds.  The
+ * box is the same with and without the ice.
  */
 #include <stdlib.h>
 #include <string.h>
 
 #include "thaw/bench.h"
+#include "thaw/thermal.h"
 #include "water_fixture.h"
 #include "water_priv.h"
 
 #define BENCH_DX	 0.01f
 #define BENCH_MAX_COUNTS 16
 
-static struct thaw_water *bench_box(uint32_t n, struct thaw_error *err)
+/* The ice cube's side in particles (0: none) and the water block's. */
+struct bench_box {
+	int ice_side;
+	int side, ny;
+};
+
+static struct bench_box box_for(uint32_t n, uint32_t ice)
 {
-	int side = (int)ceil(cbrt((double)n));
-	int ny = (int)((n + (uint32_t)(side * side) - 1) / (uint32_t)(side * side));
+	struct bench_box b = {0};
+	b.ice_side = ice ? (int)ceil(cbrt((double)ice)) : 0;
+	b.side = (int)ceil(cbrt((double)n));
+	b.ny = (int)((n + (uint32_t)(b.side * b.side) - 1) / (uint32_t)(b.side * b.side));
+	return b;
+}
+
+/* Water at x >= the ice's far face, both on the floor y = 0. */
+static struct thaw_water *bench_water(uint32_t n, const struct bench_box *b,
+				      const struct thaw_ice *ice, struct thaw_error *err)
+{
+	float x0 = (float)b->ice_side * BENCH_DX, ice_top = x0;
+	float wmax = fmaxf((float)b->side * BENCH_DX, ice_top);
 	struct thaw_water_params p = {
 		.particle_volume = BENCH_DX * BENCH_DX * BENCH_DX,
-		.bounds_max = {side * BENCH_DX, 2 * ny * BENCH_DX, side * BENCH_DX},
+		.bounds_min = {0.0f, 0.0f, 0.0f},
+		.bounds_max = {x0 + (float)b->side * BENCH_DX,
+			       2.0f * fmaxf((float)b->ny * BENCH_DX, ice_top), wmax},
 		.capacity = n,
 	};
 	struct thaw_water *w = NULL;
-	if (thaw_water_create(NULL, &p, &w, err))
+	if (thaw_water_create(ice, &p, &w, err))
 		return NULL;
-	float *pos = calloc(3 * ((size_t)side * side * ny), sizeof(float));
-	float lo[3] = {0, 0, 0};
-	int counts[3] = {side, ny, side};
+	float *pos = calloc(3 * ((size_t)b->side * b->side * b->ny), sizeof(float));
+	float lo[3] = {x0, 0, 0};
+	int counts[3] = {b->side, b->ny, b->side};
 	if (!pos || (fixture_water_box(lo, counts, BENCH_DX, pos),
 		     thaw_water_add(w, n, pos, NULL, NULL, err))) {
 		free(pos);
@@ -42,45 +64,57 @@ static struct thaw_water *bench_box(uint32_t n, struct thaw_error *err)
 }
 
 struct bench_row {
-	uint32_t n;
+	uint32_t n, ice;
 	struct water_timing ref, cl;
 	int have_ref, have_cl;
 };
 
-static int bench_one(struct bench_row *row, int steps, struct thaw_cl *cl, int do_ref)
+static int bench_one(struct bench_row *row, int steps, struct thaw_cl *cl, int do_ref,
+		     uint32_t ice_n)
 {
 	struct thaw_error err = {0};
-	struct thaw_water *w = bench_box(row->n, &err);
+	struct bench_box b = box_for(row->n, ice_n);
+	struct thaw_ice *ice =
+		b.ice_side ? fixture_block(b.ice_side, b.ice_side, b.ice_side, 0, BENCH_DX, 263.15f)
+			   : NULL;
+	struct thaw_water *w = (!b.ice_side || ice) ? bench_water(row->n, &b, ice, &err) : NULL;
 	if (!w) {
 		thaw_error_print(&err, stderr);
+		fixture_ice_free(ice);
 		return 1;
 	}
+	row->ice = ice ? ice->count : 0;
 	struct thaw_water_k k = w->work->base;
+	w->grid_fit = w->count; /* as a call sizes it after its virtual water */
 	int sub;
 	water_setup_call(&k, w, w->dt_max, &sub);
 	if (do_ref) {
-		water_ref_sph(w, NULL, &k, 1, NULL); /* warm the caches */
-		water_ref_sph(w, NULL, &k, steps, &row->ref);
+		water_ref_sph(w, ice, &k, 1, NULL); /* warm the caches */
+		water_ref_sph(w, ice, &k, steps, &row->ref);
 		row->have_ref = 1;
 	}
+	int rc = 0;
 	if (cl) {
-		struct thaw_water *w2 = bench_box(row->n, &err);
+		struct thaw_water *w2 = bench_water(row->n, &b, ice, &err);
+		struct thaw_thermal_cl *tc = NULL;
 		struct thaw_water_cl *wc = NULL;
-		if (!w2 || thaw_water_cl_create(cl, NULL, NULL, w2, &wc, &err) ||
+		if (!w2 || (ice && thaw_thermal_cl_create(cl, ice, &tc, &err)) ||
+		    thaw_water_cl_create(cl, ice, tc ? thaw_thermal_cl_buffers(tc) : NULL, w2, &wc,
+					 &err) ||
 		    water_cl_sph(wc, &k, 1, &(struct water_timing){0}, &err) ||
 		    water_cl_sph(wc, &k, steps, &row->cl, &err)) {
 			thaw_error_print(&err, stderr);
-			thaw_water_cl_destroy(wc);
-			thaw_water_free(w2);
-			thaw_water_free(w);
-			return 1;
+			rc = 1;
+		} else {
+			row->have_cl = 1;
 		}
-		row->have_cl = 1;
 		thaw_water_cl_destroy(wc);
+		thaw_thermal_cl_destroy(tc);
 		thaw_water_free(w2);
 	}
 	thaw_water_free(w);
-	return 0;
+	fixture_ice_free(ice);
+	return rc;
 }
 
 static void print_ms(FILE *out, int have, double total, int n)
@@ -95,6 +129,7 @@ int thaw_bench_water(int argc, char **argv, FILE *out)
 {
 	uint32_t counts[BENCH_MAX_COUNTS];
 	int ncounts = 0, steps = 0, do_cl = 1, do_ref = 1;
+	uint32_t ice_n = 0;
 	for (int i = 0; i < argc; i++) {
 		if (!strcmp(argv[i], "--no-cl")) {
 			do_cl = 0;
@@ -102,12 +137,14 @@ int thaw_bench_water(int argc, char **argv, FILE *out)
 			do_ref = 0;
 		} else if (!strcmp(argv[i], "--steps") && i + 1 < argc) {
 			steps = atoi(argv[++i]);
+		} else if (!strcmp(argv[i], "--ice") && i + 1 < argc) {
+			ice_n = (uint32_t)strtoul(argv[++i], NULL, 10);
 		} else {
 			long v = strtol(argv[i], NULL, 10);
 			if (v < 1 || v > (1L << 26) || ncounts == BENCH_MAX_COUNTS) {
 				fprintf(stderr,
-					"thaw bench water: [COUNT...] [--steps N] [--no-cl] "
-					"[--no-ref]\n");
+					"thaw bench water: [COUNT...] [--steps N] [--ice N] "
+					"[--no-cl] [--no-ref]\n");
 				return thaw_status_exit_code(THAW_ERR_USAGE);
 			}
 			counts[ncounts++] = (uint32_t)v;
@@ -124,16 +161,17 @@ int thaw_bench_water(int argc, char **argv, FILE *out)
 		fprintf(stderr, "thaw bench water: no OpenCL (%s); C twin only\n", err.message);
 		cl = NULL;
 	}
-	fprintf(out, "# water SPH, ms per substep (1 cm particles at rest, support 2.4 dx)\n");
+	fprintf(out, "# water SPH, ms per substep (1 cm particles at rest, support 2.4 dx)%s\n",
+		ice_n ? ", an ice cube beside the water" : "");
 	fprintf(out, "# CL: %s\n", cl ? thaw_cl_describe(cl) : "none");
-	fprintf(out, "%10s %10s %10s %10s %10s %10s %10s\n", "particles", "C grid", "C SPH",
-		"C total", "CL grid", "CL SPH", "CL total");
+	fprintf(out, "%10s %10s %10s %10s %10s %10s %10s %10s\n", "particles", "ice", "C grid",
+		"C SPH", "C total", "CL grid", "CL SPH", "CL total");
 	int rc = 0;
 	for (int i = 0; i < ncounts && !rc; i++) {
 		struct bench_row row = {.n = counts[i]};
 		int s = steps > 0 ? steps : counts[i] >= 1000000 ? 2 : counts[i] >= 100000 ? 5 : 20;
-		rc = bench_one(&row, s, cl, do_ref);
-		fprintf(out, "%10u", row.n);
+		rc = bench_one(&row, s, cl, do_ref, ice_n);
+		fprintf(out, "%10u %10u", row.n, row.ice);
 		print_ms(out, row.have_ref, row.ref.neighbour_ms, s);
 		print_ms(out, row.have_ref, row.ref.sph_ms, s);
 		print_ms(out, row.have_ref, row.ref.neighbour_ms + row.ref.sph_ms, s);

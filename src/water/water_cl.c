@@ -12,7 +12,7 @@
 
 extern const char thaw_water_cl_source[];
 
-_Static_assert(sizeof(struct thaw_water_k) == 59 * 4, "thaw_water_k layout");
+_Static_assert(sizeof(struct thaw_water_k) == 62 * 4, "thaw_water_k layout");
 
 enum water_kernel {
 	K_RELEASE,
@@ -115,7 +115,7 @@ static enum thaw_status buffer(struct thaw_water_cl *wc, size_t size, const void
 static enum thaw_status make_buffers(struct thaw_water_cl *wc, const struct thaw_water *w,
 				     struct thaw_error *err)
 {
-	size_t cap = w->capacity, ni = w->ice_count, nc = (size_t)wc->base.ncells + 2;
+	size_t cap = w->capacity, ni = w->ice_count, nc = (size_t)water_grid_slots(&wc->base);
 	const struct thaw_water_work *wk = w->work;
 	struct {
 		size_t size;
@@ -283,7 +283,7 @@ static enum thaw_status sort_particles(struct thaw_water_cl *wc, const struct th
 				       cl_uint n, struct thaw_error *err)
 {
 	enum thaw_status rc;
-	cl_uint nc = k->ncells;
+	cl_uint nc = k->nbuckets;
 	cl_kernel *kn = wc->kern;
 	int pj = 1 - wc->pi, qj = 1 - wc->qi;
 	/* Counts of the nc cells and the gone particles' bucket, then a zero:
@@ -457,7 +457,7 @@ static enum thaw_status cl_settle(void *be, const struct thaw_water_k *k, uint32
 	if ((rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_SPHERES], n, err, THAW_CL_ARG(*k),
 				 THAW_CL_ARG(n), THAW_CL_ARG(wc->pos[wc->pi]),
 				 THAW_CL_ARG(wc->pvq[wc->qi]), THAW_CL_ARG(wc->spheres))) ||
-	    (substeps && (rc = read_uint(wc, wc->cell_start, k->ncells, &count, err))))
+	    (substeps && (rc = read_uint(wc, wc->cell_start, k->nbuckets, &count, err))))
 		return rc;
 	*live = count;
 	return THAW_OK;
@@ -507,6 +507,7 @@ enum thaw_status thaw_water_cl_read(struct thaw_water_cl *wc, struct thaw_water 
 		return rc;
 	w->count = wc->shadow.count;
 	w->calls = wc->shadow.calls;
+	w->grid_fit = wc->shadow.grid_fit;
 	return THAW_OK;
 }
 

@@ -48,6 +48,26 @@ void water_setup_call(struct thaw_water_k *k, const struct thaw_water *w, float 
 
 struct water_lattice water_lattice_of(const struct thaw_ice *ice);
 
+/*
+ * The neighbour grid's table for n particles: B = 2n rounded up to a power
+ * of two (at least WATER_MIN_BUCKETS) buckets, a hash of the cell mapping
+ * into them, so a sort, and so a substep, costs O(n) whatever the domain's
+ * size; but a slot per grid cell (no collisions, no filter, the plain
+ * grid's results bit for bit) where the domain has at most
+ * WATER_GRID_SLACK B cells, which costs at most that factor more.  A call
+ * sizes it once, after the virtual water (water_step; w->grid_fit is the n
+ * the last sort's table was sized for, which the next call's drip pass
+ * reads).
+ */
+#define WATER_MIN_BUCKET_BITS 10
+#define WATER_MIN_BUCKETS     (1u << WATER_MIN_BUCKET_BITS)
+#define WATER_GRID_SLACK      8u
+void water_grid_fit(struct thaw_water_k *k, uint32_t n);
+
+/* Entries of cell_start to allocate: the table at the capacity, plus the
+ * gone particles' bucket and the grand total. */
+uint32_t water_grid_slots(const struct thaw_water_k *base);
+
 /* Slots of the claim array for a lattice (1 without ice). */
 uint32_t water_claim_count(const struct water_lattice *lat);
 

@@ -86,7 +86,7 @@ static void virtual_water(struct thaw_water *w, struct thaw_ice *ice, const stru
 static void sort_particles(struct thaw_water *w, const struct thaw_water_k *k)
 {
 	struct thaw_water_work *wk = w->work;
-	uint32_t n = w->count, nc = k->ncells;
+	uint32_t n = w->count, nc = k->nbuckets;
 	memset(wk->cell_start, 0, (nc + 2) * sizeof(uint32_t));
 	for (uint32_t p = 0; p < n; p++) {
 		wk->key[p] = thaw_water_key(k, p, w->pos, w->vq);

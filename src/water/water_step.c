@@ -43,6 +43,13 @@ enum thaw_status water_step(const struct water_ops *ops, void *be, struct thaw_w
 		w->count = counter < k.capacity ? counter : k.capacity;
 		st.refused = counter - w->count;
 		st.created = made - st.refused;
+		/* The grid's table for this call's sorts, sized by the water:
+		 * kept with no water, so the next drip pass reads the table the
+		 * last sort wrote */
+		if (w->count) {
+			w->grid_fit = w->count;
+			water_grid_fit(&k, w->grid_fit);
+		}
 		double t1 = thaw_now_ms();
 		st.virtual_ms = t1 - t0;
 		/* Coasting and the count run on the slots as they were before
