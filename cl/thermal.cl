@@ -65,15 +65,15 @@ __kernel __attribute__((reqd_work_group_size(THAW_LOCAL_SIZE, 1, 1))) void
 thermal_gather(uint count, struct thaw_thermal_k k, __constant struct thaw_thermal_offset *offs,
 	       __global const int *ijk, __global const int *cell, __global int *nbr,
 	       __global const float *temperature, __global const float *latent,
-	       __global const uchar *alive, __global float *photon_q, __global float *q,
-	       __global float *air_acc)
+	       __global const uchar *alive, __global float *photon_q, __global float *area,
+	       __global uchar *dirty, __global float *q, __global float *air_acc)
 {
 	__local float air_sum[THAW_LOCAL_SIZE];
 	uint i = get_global_id(0), l = get_local_id(0);
 	float air = 0.0f;
 	if (i < count && alive[i])
 		q[i] = thaw_thermal_gather(&k, offs, i, ijk, cell, nbr, temperature, latent, alive,
-					   photon_q, &air);
+					   photon_q, area, dirty, &air);
 	air_sum[l] = air;
 	barrier(CLK_LOCAL_MEM_FENCE);
 	for (uint s = THAW_LOCAL_SIZE / 2; s > 0; s >>= 1) {
@@ -90,15 +90,18 @@ thermal_gather(uint count, struct thaw_thermal_k k, __constant struct thaw_therm
 	}
 }
 
-/* Eqs. 3.4, 3.8-3.10 and thesis 3.3 step 2: apply, carry, remove. */
+/* Eqs. 3.4, 3.8-3.10 and thesis 3.3 step 2: apply, carry, remove (and mark
+ * the areas of Eq. 3.3 a removal changes). */
 __kernel void thermal_apply(uint count, struct thaw_thermal_k k, __global const float *q,
 			    __global float *carry, __global float *temperature,
-			    __global float *latent, __global float *water, __global uchar *alive)
+			    __global float *latent, __global float *water, __global uchar *alive,
+			    __global const int *ijk, __global const int *cell,
+			    __global uchar *dirty)
 {
 	uint i = get_global_id(0);
 	if (i >= count || !alive[i])
 		return;
-	thaw_thermal_apply(&k, i, q[i], carry, temperature, latent, water, alive);
+	thaw_thermal_apply(&k, i, q[i], carry, temperature, latent, water, alive, ijk, cell, dirty);
 }
 
 /* Thesis 3.3 step 2 at the end of a call: drop the last removals from nbr[]. */

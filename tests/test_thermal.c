@@ -37,8 +37,11 @@
  * one store per step, each at most 2^-24 V_d. */
 #define WATER_PER_STEP (3.0 / 16777216.0)
 
-static const struct thaw_thermal_params warm = {
-	.dt = DT, .air_temperature = T_AIR, .air_h = H_AIR, .conduction = THAW_CONDUCTION_NONE};
+static const struct thaw_thermal_params warm = {.air_area = THAW_AIR_AREA_FACES,
+						.dt = DT,
+						.air_temperature = T_AIR,
+						.air_h = H_AIR,
+						.conduction = THAW_CONDUCTION_NONE};
 
 static double heat_cap(const struct thaw_ice *ice)
 {
@@ -238,7 +241,8 @@ static void test_energy(void)
 static void test_refreeze(void)
 {
 	struct thaw_ice *ice = ice_block_new(1, 1, 1, NULL, H, T_MELT);
-	const struct thaw_thermal_params cold = {.dt = DT,
+	const struct thaw_thermal_params cold = {.air_area = THAW_AIR_AREA_FACES,
+						 .dt = DT,
 						 .air_temperature = 253.15f,
 						 .air_h = H_AIR,
 						 .conduction = THAW_CONDUCTION_NONE};
@@ -347,8 +351,10 @@ static void test_params(void)
 	CHECK(ice->temperature[0] > 263.15f);
 	/* air_h = 0 is allowed: no convection, nothing changes */
 	float t = ice->temperature[0];
-	const struct thaw_thermal_params still = {
-		.dt = DT, .air_temperature = T_AIR, .conduction = THAW_CONDUCTION_NONE};
+	const struct thaw_thermal_params still = {.air_area = THAW_AIR_AREA_FACES,
+						  .dt = DT,
+						  .air_temperature = T_AIR,
+						  .conduction = THAW_CONDUCTION_NONE};
 	CHECK(thaw_thermal_step_ref(ice, &still, 10, NULL, NULL) == THAW_OK);
 	CHECK(ice->temperature[0] == t);
 

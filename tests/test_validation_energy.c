@@ -77,6 +77,8 @@ static void run(struct thaw_cl *cl, enum thaw_conduction model, int per_call)
 	struct thaw_thermal_params p = {.dt = 1.0f,
 					.air_temperature = 293.15f,
 					.air_h = 10.0f,
+					/* the thesis's dA, as section 5's table */
+					.air_area = THAW_AIR_AREA_FACES,
 					.conduction = model,
 					.sources = &src,
 					.source_count = 1,

@@ -48,6 +48,8 @@ static const struct thaw_thermal_params tp = {
 	.air_temperature = 303.15f,
 	/* forced air: an exposed particle melts in ~5 s (490 steps) */
 	.air_h = 2.0e4f,
+	/* the thesis's dA, which the measured numbers below were taken with */
+	.air_area = THAW_AIR_AREA_FACES,
 };
 
 /* SPH is capped at 2 substeps a step (slow motion, reported by the stats):

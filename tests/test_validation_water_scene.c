@@ -158,6 +158,8 @@ int main(void)
 		.dt = s->simulation.dt,
 		.air_temperature = AIR_T,
 		.air_h = AIR_H,
+		/* the thesis's dA, which the measured numbers were taken with */
+		.air_area = THAW_AIR_AREA_FACES,
 		.sources = s->sources,
 		.source_count = s->source_count,
 		.seed = 1,

@@ -33,6 +33,15 @@ typedef uint8_t thaw_thermal_u8;
 #define THAW_K_COND_SPH	   1 /* Cleary & Monaghan, harmonic-mean k */
 #define THAW_K_COND_THESIS 2 /* Eq. 3.1 as printed: C_d of particle i */
 
+/* dA of Eq. 3.3 as the kernels see it (enum thaw_air_area mapped onto
+ * these by src/thermal/thermal.c). */
+#define THAW_K_AREA_FACES   0 /* the thesis: exposed faces times h^2 */
+#define THAW_K_AREA_SURFACE 1 /* each exposed face weighted by |n_a| of the surface */
+
+/* How far along a face's axis the surface area looks for the neighbouring
+ * columns' faces (docs/thermal.md, *Air*): slopes up to 4 are resolved. */
+#define THAW_AREA_REACH 4
+
 /* Per-call constants, filled by the host's one setup function
  * (src/thermal/thermal.c) for both paths.  4-byte members only, so the
  * layout is the same in C and OpenCL C and it travels as one argument. */
@@ -54,6 +63,7 @@ struct thaw_thermal_k {
 	float k_water;	    /* W/(m K): the same for a fully melted particle */
 	thaw_i32 dims[3];   /* lattice cells */
 	thaw_i32 photons;   /* 1: photon_q[] holds heat for this substep */
+	thaw_i32 air_area;  /* THAW_K_AREA_*: what dA of Eq. 3.3 is */
 };
 
 /* One lattice neighbour of the conduction stencil: cell offset and the
@@ -81,10 +91,136 @@ THAW_KFN int thaw_thermal_exposed_faces(const THAW_GLOBAL thaw_i32 *nbr, thaw_u3
 	return faces;
 }
 
-/* Eq. 3.3 in SI: Q = h_air (T_air - T) dA dt with dA = faces h^2; joules. */
-THAW_KFN float thaw_thermal_air_heat(const struct thaw_thermal_k *k, float t, int faces)
+/* Eq. 3.3 in SI: Q = h_air (T_air - T) dA dt with dA = area h^2 (area in
+ * faces: the exposed faces, or thaw_thermal_surface_area's); joules. */
+THAW_KFN float thaw_thermal_air_heat(const struct thaw_thermal_k *k, float t, float area)
 {
-	return k->air_coeff * (float)faces * (k->t_air - t);
+	return k->air_coeff * area * (k->t_air - t);
+}
+
+/* Is lattice cell (x, y, z) a live particle?  Past the lattice is air. */
+THAW_KFN int thaw_thermal_ice_at(const struct thaw_thermal_k *k, const THAW_GLOBAL thaw_i32 *cell,
+				 const THAW_GLOBAL thaw_thermal_u8 *alive, int x, int y, int z)
+{
+	if (x < 0 || y < 0 || z < 0 || x >= k->dims[0] || y >= k->dims[1] || z >= k->dims[2])
+		return 0;
+	thaw_i32 j = cell[(z * k->dims[1] + y) * k->dims[0] + x];
+	return j >= 0 && alive[j];
+}
+
+/* Cell c + t s e_a + q e_b, for the height search below. */
+THAW_KFN int thaw_thermal_ice_off(const struct thaw_thermal_k *k, const THAW_GLOBAL thaw_i32 *cell,
+				  const THAW_GLOBAL thaw_thermal_u8 *alive, const int *c, int a,
+				  int s, int t, int b, int q)
+{
+	int p[3] = {c[0], c[1], c[2]};
+	p[a] += s * t;
+	p[b] += q;
+	return thaw_thermal_ice_at(k, cell, alive, p[0], p[1], p[2]);
+}
+
+/*
+ * The height, along s e_a, of the face of the surface in the column next to
+ * cell c (one cell along e_b, side q): the nearest t in [-D, D] whose cell is
+ * ice and the next one along s e_a is not.  0 when the column has no such
+ * face within D: the surface ends there (an edge) or is steeper than D.
+ */
+THAW_KFN int thaw_thermal_face_height(const struct thaw_thermal_k *k,
+				      const THAW_GLOBAL thaw_i32 *cell,
+				      const THAW_GLOBAL thaw_thermal_u8 *alive, const int *c, int a,
+				      int s, int b, int q, int *height)
+{
+	for (int t = 0; t <= THAW_AREA_REACH; t++)
+		for (int sign = -1; sign <= 1; sign += 2) {
+			int u = sign * t;
+			if (t == 0 && sign > 0)
+				continue;
+			if (thaw_thermal_ice_off(k, cell, alive, c, a, s, u, b, q) &&
+			    !thaw_thermal_ice_off(k, cell, alive, c, a, s, u + 1, b, q)) {
+				*height = u;
+				return 1;
+			}
+		}
+	return 0;
+}
+
+/* The surface's slope along e_b at an exposed face s e_a of cell c, from
+ * the face heights of the columns either side (central where both exist,
+ * one-sided where one does, 0 at an edge). */
+THAW_KFN float thaw_thermal_face_slope(const struct thaw_thermal_k *k,
+				       const THAW_GLOBAL thaw_i32 *cell,
+				       const THAW_GLOBAL thaw_thermal_u8 *alive, const int *c,
+				       int a, int s, int b)
+{
+	int hp = 0, hm = 0;
+	int up = thaw_thermal_face_height(k, cell, alive, c, a, s, b, 1, &hp);
+	int down = thaw_thermal_face_height(k, cell, alive, c, a, s, b, -1, &hm);
+	if (up && down)
+		return 0.5f * (float)(hp - hm);
+	return up ? (float)hp : down ? (float)-hm : 0.0f;
+}
+
+/*
+ * Eq. 3.3's dA from the true surface, in faces (h^2).  A staircase over a
+ * surface of unit normal n shows |n_a| exposed faces along axis a per unit
+ * of its area, so weighting each face by its |n_a| counts sum_a n_a^2 = 1:
+ * the surface's area.  n at a face along a comes from the surface seen as a
+ * height field over the other two axes, x_a = X(x_b, x_c): |n_a| =
+ * 1 / sqrt(1 + X_b^2 + X_c^2), the slopes from the neighbouring columns'
+ * face heights.  A flat face, and a box's faces up to its edges, weigh 1.
+ */
+THAW_KFN float thaw_thermal_surface_area(const struct thaw_thermal_k *k, thaw_u32 i,
+					 const THAW_GLOBAL thaw_i32 *nbr,
+					 const THAW_GLOBAL thaw_i32 *ijk,
+					 const THAW_GLOBAL thaw_i32 *cell,
+					 const THAW_GLOBAL thaw_thermal_u8 *alive)
+{
+	int c[3] = {ijk[3 * i], ijk[3 * i + 1], ijk[3 * i + 2]};
+	float area = 0.0f;
+	for (int f = 0; f < 6; f++) {
+		if (nbr[6 * i + f] >= 0)
+			continue;
+		int a = f / 2, s = f % 2 ? 1 : -1; /* nbr order: -x +x -y +y -z +z */
+		float s1 = thaw_thermal_face_slope(k, cell, alive, c, a, s, (a + 1) % 3);
+		float s2 = thaw_thermal_face_slope(k, cell, alive, c, a, s, (a + 2) % 3);
+		area += 1.0f / sqrtf(1.0f + s1 * s1 + s2 * s2);
+	}
+	return area;
+}
+
+/* A removal changes the area of every particle whose height search reads
+ * its cell: within THAW_AREA_REACH + 1 along one axis and one cell off it.
+ * Mark them, so the next gather works their area out again. */
+THAW_KFN void thaw_thermal_area_touch(const struct thaw_thermal_k *k, thaw_u32 i,
+				      const THAW_GLOBAL thaw_i32 *ijk,
+				      const THAW_GLOBAL thaw_i32 *cell,
+				      THAW_GLOBAL thaw_thermal_u8 *dirty)
+{
+	const int reach = THAW_AREA_REACH + 1;
+	int c[3] = {ijk[3 * i], ijk[3 * i + 1], ijk[3 * i + 2]};
+	for (int a = 0; a < 3; a++)
+		for (int side = 0; side < 5; side++) {
+			/* the column itself, then one cell off it along each other axis */
+			int p[3] = {c[0], c[1], c[2]};
+			if (side)
+				p[(a + 1 + (side - 1) / 2) % 3] += side % 2 ? 1 : -1;
+			for (int t = -reach; t <= reach; t++) {
+				int x = p[0], y = p[1], z = p[2];
+				if (a == 0)
+					x += t;
+				else if (a == 1)
+					y += t;
+				else
+					z += t;
+				if (x < 0 || y < 0 || z < 0 || x >= k->dims[0] || y >= k->dims[1] ||
+				    z >= k->dims[2])
+					continue;
+				thaw_i32 j = cell[(z * k->dims[1] + y) * k->dims[0] + x];
+				/* Every writer stores the same 1: the order is moot. */
+				if (j >= 0)
+					dirty[j] = 1;
+			}
+		}
 }
 
 /* Comparisons, not fminf/fmaxf: C compilers call libm for those (they
@@ -178,11 +314,22 @@ thaw_thermal_gather(const struct thaw_thermal_k *k, THAW_CONSTANT struct thaw_th
 		    thaw_u32 i, const THAW_GLOBAL thaw_i32 *ijk, const THAW_GLOBAL thaw_i32 *cell,
 		    THAW_GLOBAL thaw_i32 *nbr, const THAW_GLOBAL float *temperature,
 		    const THAW_GLOBAL float *latent, const THAW_GLOBAL thaw_thermal_u8 *alive,
-		    THAW_GLOBAL float *photon_q, float *air)
+		    THAW_GLOBAL float *photon_q, THAW_GLOBAL float *area,
+		    THAW_GLOBAL thaw_thermal_u8 *dirty, float *air)
 {
 	thaw_thermal_prune_neighbours(i, nbr, alive);
 	float t = temperature[i];
-	float a = thaw_thermal_air_heat(k, t, thaw_thermal_exposed_faces(nbr, i)); /* Eq. 3.3 */
+	int faces = thaw_thermal_exposed_faces(nbr, i);
+	float da = (float)faces;
+	if (k->air_area == THAW_K_AREA_SURFACE) {
+		/* Worked out again only when a removal nearby touched it. */
+		if (dirty[i]) {
+			area[i] = thaw_thermal_surface_area(k, i, nbr, ijk, cell, alive);
+			dirty[i] = 0;
+		}
+		da = area[i];
+	}
+	float a = thaw_thermal_air_heat(k, t, da); /* Eq. 3.3 */
 	float q = a;
 	if (k->photons) {
 		float p = photon_q[i]; /* Eq. 3.5: E_p times the photons that hit i */
@@ -252,7 +399,9 @@ THAW_KFN float thaw_thermal_heat_taken(const struct thaw_thermal_k *k, float t0,
 THAW_KFN float thaw_thermal_apply(const struct thaw_thermal_k *k, thaw_u32 i, float q,
 				  THAW_GLOBAL float *carry, THAW_GLOBAL float *temperature,
 				  THAW_GLOBAL float *latent, THAW_GLOBAL float *water,
-				  THAW_GLOBAL thaw_thermal_u8 *alive)
+				  THAW_GLOBAL thaw_thermal_u8 *alive,
+				  const THAW_GLOBAL thaw_i32 *ijk, const THAW_GLOBAL thaw_i32 *cell,
+				  THAW_GLOBAL thaw_thermal_u8 *dirty)
 {
 	float t0 = temperature[i], e0 = latent[i];
 	float t = t0, e = e0, w = water[i];
@@ -263,8 +412,11 @@ THAW_KFN float thaw_thermal_apply(const struct thaw_thermal_k *k, thaw_u32 i, fl
 	temperature[i] = t;
 	latent[i] = e;
 	water[i] = w;
-	if (melted)
+	if (melted) {
 		alive[i] = 0;
+		if (k->air_area == THAW_K_AREA_SURFACE)
+			thaw_thermal_area_touch(k, i, ijk, cell, dirty);
+	}
 	return taken;
 }
 

@@ -61,6 +61,13 @@ enum thaw_conduction {
 	THAW_CONDUCTION_NONE,	 /* no heat between particles */
 };
 
+/* dA of Eq. 3.3 (docs/thermal.md, *Air*). */
+enum thaw_air_area {
+	THAW_AIR_AREA_SURFACE = 0, /* the smooth surface's area: each exposed face weighted
+				      by |n_a| of the surface it lies on, default */
+	THAW_AIR_AREA_FACES,	   /* the thesis: exposed faces times h^2 */
+};
+
 enum thaw_substep {
 	THAW_SUBSTEP_AUTO = 0, /* split dt into equal substeps below the limit */
 	THAW_SUBSTEP_REFUSE,   /* THAW_ERR_RANGE naming the limit instead */
@@ -96,6 +103,7 @@ struct thaw_thermal_params {
 	unsigned seed;				 /* photon jitter; any value */
 	unsigned first_step;			 /* index of this call's first step, so that a
 						    run split into calls jitters like one call */
+	enum thaw_air_area air_area;		 /* dA of Eq. 3.3; default SURFACE */
 };
 
 /* Which heat terms a call ran (struct thaw_thermal_totals.ran_mask). */

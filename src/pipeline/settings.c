@@ -12,6 +12,8 @@
 _Static_assert(THAW_CONDUCTION_SPH == 0 && THAW_CONDUCTION_THESIS == 1 && THAW_CONDUCTION_NONE == 2,
 	       "scene.h's thermal.conduction codes (0 sph, 1 thesis, 2 none) are enum "
 	       "thaw_conduction's");
+_Static_assert(THAW_AIR_AREA_SURFACE == 0 && THAW_AIR_AREA_FACES == 1,
+	       "scene.h's thermal.air_area codes (0 surface, 1 faces) are enum thaw_air_area's");
 _Static_assert(THAW_SUBSTEP_AUTO == 0 && THAW_SUBSTEP_REFUSE == 1,
 	       "scene.h's thermal.substep codes (0 auto, 1 refuse) are enum thaw_substep's");
 
@@ -40,6 +42,7 @@ struct thaw_thermal_params thaw_scene_thermal_params(const struct thaw_scene *s)
 		.water_heat_capacity = s->thermal.water_heat_capacity,
 		.substep = (enum thaw_substep)s->thermal.substep,
 		.stability_fraction = s->thermal.stability_fraction,
+		.air_area = (enum thaw_air_area)s->thermal.air_area,
 		.sources = s->sources,
 		.source_count = s->source_count,
 		.seed = s->simulation.seed,

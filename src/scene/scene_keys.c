@@ -53,6 +53,11 @@ static const char *const substep_policies[] = {
 	[THAW_SUBSTEP_REFUSE] = "refuse",
 	[THAW_SUBSTEP_REFUSE + 1] = NULL,
 };
+static const char *const air_areas[] = {
+	[THAW_AIR_AREA_SURFACE] = "surface",
+	[THAW_AIR_AREA_FACES] = "faces",
+	[THAW_AIR_AREA_FACES + 1] = NULL,
+};
 
 const struct scene_section_info scene_sections[SEC_COUNT] = {
 	[SEC_ROOT] = {"", 0, 0, 0, 0, 0, "the scene"},
@@ -217,6 +222,10 @@ const struct scene_key scene_keys[] = {
 	{SEC_THERMAL, "stability_fraction", KT_FLOAT, "", D(THAW_STABILITY_FRACTION), NULL,
 	 RANGE(0.01, 1), AT(thaw_scene_thermal, stability_fraction),
 	 .help = "substeps are at most this share of the limit"},
+	{SEC_THERMAL, "air_area", KT_ENUM, "", D(0), "surface", RANGE(0, 0),
+	 AT(thaw_scene_thermal, air_area), .names = air_areas,
+	 .help = "dA of Eq. 3.3: surface (the smooth surface's area, default), faces (the "
+		 "thesis: exposed faces)"},
 
 	{SEC_WATER, "enabled", KT_BOOL, "", D(1), NULL, RANGE(0, 1), AT(thaw_scene_water, enabled),
 	 .help = "move melt water over the ice and as SPH particles (3.4-3.5)"},

@@ -24,7 +24,8 @@ thaw_tests += [
 # ablation runs, thermal_validate.c) and `thaw bench thermal` (thermal_bench.c)
 # are libraries of their own, linked only by the validation tests, the bench
 # executable and the CLI.
-thaw_thermal_validate_lib = static_library('thaw_thermal_validate', 'thermal_validate.c',
+thaw_thermal_validate_lib = static_library('thaw_thermal_validate',
+  ['thermal_validate.c', 'thermal_validate_body.c'],
   include_directories: thaw_inc, dependencies: [thaw_thermal_dep])
 thaw_thermal_validate_dep = declare_dependency(link_with: thaw_thermal_validate_lib,
   include_directories: thaw_inc, dependencies: [thaw_thermal_dep])
@@ -37,6 +38,9 @@ foreach v : ['conduction', 'air', 'ablation', 'energy', 'extremes']
   thaw_tests += [['validation_' + v, files('../../tests/test_validation_' + v + '.c'),
                   'validation', [thaw_thermal_validate_dep], []]]
 endforeach
+# Eq. 3.3's dA, melting bodies and shadows off the axes; the bunny needs the importer.
+thaw_tests += [['validation_surface', files('../../tests/test_validation_surface.c'),
+                'validation', [thaw_thermal_validate_dep, thaw_import_dep], []]]
 # `thaw bench thermal` without the CLI: `meson test --benchmark thermal_bench`.
 thermal_bench = executable('thermal_bench', 'thermal_bench_main.c',
   include_directories: thaw_inc, dependencies: [thaw_thermal_bench_dep], build_by_default: false)

@@ -68,10 +68,12 @@ static enum thaw_status check_params(const struct thaw_thermal_params *p, struct
 				      "(got %g s, %g K, %g W/(m^2 K))",
 				      p->dt, p->air_temperature, p->air_h);
 	if ((unsigned)p->conduction > THAW_CONDUCTION_NONE ||
-	    (unsigned)p->substep > THAW_SUBSTEP_REFUSE)
+	    (unsigned)p->substep > THAW_SUBSTEP_REFUSE ||
+	    (unsigned)p->air_area > THAW_AIR_AREA_FACES)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
-				      "thermal: unknown conduction model %d or substep policy %d",
-				      (int)p->conduction, (int)p->substep);
+				      "thermal: unknown conduction model %d, substep policy %d or "
+				      "air area %d",
+				      (int)p->conduction, (int)p->substep, (int)p->air_area);
 	if (p->conduction_radius != 0.0f &&
 	    !(p->conduction_radius > 1.0f && p->conduction_radius <= 4.0f))
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
@@ -167,6 +169,8 @@ enum thaw_status thermal_plan(const struct thermal_material *mat,
 	plan->k.dt = (float)dt;
 	plan->k.t_air = p->air_temperature;
 	plan->k.air_coeff = (float)((double)p->air_h * h * h * dt);
+	plan->k.air_area =
+		p->air_area == THAW_AIR_AREA_FACES ? THAW_K_AREA_FACES : THAW_K_AREA_SURFACE;
 
 	plan->ran = THAW_THERMAL_RAN_PHASE;
 	if (p->air_h > 0.0f)

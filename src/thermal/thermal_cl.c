@@ -86,6 +86,8 @@ static enum thaw_status upload(struct thaw_thermal_cl *tc, const struct thaw_ice
 		 "tally buffer"},
 		{2 * g * f, NULL, &tc->scratch[THERMAL_S_AIR], "air sum buffer"},
 		{sizeof(tc->offs), NULL, &tc->scratch[THERMAL_S_OFFSETS], "stencil buffer"},
+		{n * f, NULL, &tc->scratch[THERMAL_S_AREA], "area buffer"},
+		{n, NULL, &tc->scratch[THERMAL_S_DIRTY], "area mark buffer"},
 	};
 	for (size_t i = 0; i < sizeof(b) / sizeof(b[0]); i++) {
 		enum thaw_status rc =

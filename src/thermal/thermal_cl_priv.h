@@ -9,7 +9,7 @@
 
 /* These cross to the device as raw bytes: 4-byte members only, so C and
  * OpenCL C lay them out alike. */
-_Static_assert(sizeof(struct thaw_thermal_k) == 19 * 4, "thaw_thermal_k layout");
+_Static_assert(sizeof(struct thaw_thermal_k) == 20 * 4, "thaw_thermal_k layout");
 _Static_assert(sizeof(struct thaw_thermal_partial) == 16, "thaw_thermal_partial layout");
 _Static_assert(sizeof(struct thaw_thermal_offset) == 16, "thaw_thermal_offset layout");
 _Static_assert(sizeof(struct thaw_photon_source) == 19 * 4, "thaw_photon_source layout");
@@ -38,6 +38,8 @@ enum thermal_scratch {
 	THERMAL_S_PARTIAL, /* tally sums per work-group */
 	THERMAL_S_AIR,	   /* two floats per work-group: air heat of the call */
 	THERMAL_S_OFFSETS, /* the conduction stencil */
+	THERMAL_S_AREA,	   /* float per particle: dA of Eq. 3.3 in faces (surface) */
+	THERMAL_S_DIRTY,   /* uchar per particle: 1 = area to be worked out again */
 	THERMAL_S_COUNT
 };
 

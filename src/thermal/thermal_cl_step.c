@@ -50,6 +50,12 @@ static enum thaw_status prepare(struct thaw_thermal_cl *tc, int steps, int snaps
 	if (rc == CL_SUCCESS)
 		rc = clEnqueueFillBuffer(q, tc->scratch[THERMAL_S_AIR], &zero, sizeof(zero), 0,
 					 2 * tc->groups * sizeof(float), 0, NULL, NULL);
+	/* Every area of Eq. 3.3 is worked out in the call's first gather, as
+	 * in the C twin, so the two paths agree for any split into calls. */
+	const cl_uchar one = 1;
+	if (rc == CL_SUCCESS)
+		rc = clEnqueueFillBuffer(q, tc->scratch[THERMAL_S_DIRTY], &one, sizeof(one), 0, n,
+					 0, NULL, NULL);
 	if (rc == CL_SUCCESS && slots)
 		rc = clEnqueueFillBuffer(q, tc->counts, &zero, sizeof(zero), 0,
 					 slots * sizeof(cl_uint), 0, NULL, NULL);
@@ -107,13 +113,16 @@ static enum thaw_status substep(struct thaw_thermal_cl *tc, struct thaw_error *e
 		THAW_CL_ARG(*k), THAW_CL_ARG(s[THERMAL_S_OFFSETS]), THAW_CL_ARG(b->ijk),
 		THAW_CL_ARG(b->cell), THAW_CL_ARG(b->nbr), THAW_CL_ARG(b->temperature),
 		THAW_CL_ARG(b->latent), THAW_CL_ARG(b->alive), THAW_CL_ARG(s[THERMAL_S_PHOTON]),
+		THAW_CL_ARG(s[THERMAL_S_AREA]), THAW_CL_ARG(s[THERMAL_S_DIRTY]),
 		THAW_CL_ARG(s[THERMAL_S_Q]), THAW_CL_ARG(s[THERMAL_S_AIR]));
 	if (rc)
 		return rc;
 	return THAW_CL_LAUNCH(tc->cl, tc->kern[THERMAL_K_APPLY], tc->count, err,
 			      THAW_CL_ARG(tc->count), THAW_CL_ARG(*k), THAW_CL_ARG(s[THERMAL_S_Q]),
 			      THAW_CL_ARG(s[THERMAL_S_CARRY]), THAW_CL_ARG(b->temperature),
-			      THAW_CL_ARG(b->latent), THAW_CL_ARG(b->water), THAW_CL_ARG(b->alive));
+			      THAW_CL_ARG(b->latent), THAW_CL_ARG(b->water), THAW_CL_ARG(b->alive),
+			      THAW_CL_ARG(b->ijk), THAW_CL_ARG(b->cell),
+			      THAW_CL_ARG(s[THERMAL_S_DIRTY]));
 }
 
 static enum thaw_status tally(struct thaw_thermal_cl *tc, int steps,

@@ -3,6 +3,7 @@
  * per-photon maths (cl/shared/) in the same order, on the host arrays.
  */
 #include <stdlib.h>
+#include <string.h>
 
 #include "thermal_priv.h"
 
@@ -20,8 +21,9 @@ static enum thaw_status check_ice(const struct thaw_ice *ice, struct thaw_error 
 
 /* Scratch of one call; the carry starts at zero, as on the device. */
 struct scratch {
-	float *q, *carry, *photon_q;
+	float *q, *carry, *photon_q, *area;
 	uint32_t *hits;
+	uint8_t *dirty; /* 1: area[] to be worked out again (Eq. 3.3's dA) */
 };
 
 static void scratch_free(struct scratch *s)
@@ -30,6 +32,8 @@ static void scratch_free(struct scratch *s)
 	free(s->carry);
 	free(s->photon_q);
 	free(s->hits);
+	free(s->area);
+	free(s->dirty);
 }
 
 static int scratch_alloc(struct scratch *s, size_t n)
@@ -38,7 +42,11 @@ static int scratch_alloc(struct scratch *s, size_t n)
 	s->carry = calloc(n + 1, sizeof(*s->carry));
 	s->photon_q = calloc(n + 1, sizeof(*s->photon_q));
 	s->hits = calloc(n + 1, sizeof(*s->hits));
-	return s->q && s->carry && s->photon_q && s->hits;
+	s->area = calloc(n + 1, sizeof(*s->area));
+	s->dirty = malloc(n + 1);
+	if (s->dirty) /* every area is worked out in a call's first gather, as on the device */
+		memset(s->dirty, 1, n + 1);
+	return s->q && s->carry && s->photon_q && s->hits && s->area && s->dirty;
 }
 
 /* Thermal photons of one step (kernels thermal_photons, thermal_deposit). */
@@ -101,16 +109,18 @@ enum thaw_status thaw_thermal_step_ref(struct thaw_ice *ice, const struct thaw_t
 				if (!ice->alive[i])
 					continue;
 				float a;
-				s.q[i] = thaw_thermal_gather(
-					k, plan->offs, i, ice->ijk, ice->cell, ice->nbr,
-					ice->temperature, ice->latent, ice->alive, s.photon_q, &a);
+				s.q[i] = thaw_thermal_gather(k, plan->offs, i, ice->ijk, ice->cell,
+							     ice->nbr, ice->temperature,
+							     ice->latent, ice->alive, s.photon_q,
+							     s.area, s.dirty, &a);
 				air += a;
 			}
 			for (uint32_t i = 0; i < ice->count; i++) {
 				if (!ice->alive[i])
 					continue;
 				taken += thaw_thermal_apply(k, i, s.q[i], s.carry, ice->temperature,
-							    ice->latent, ice->water, ice->alive);
+							    ice->latent, ice->water, ice->alive,
+							    ice->ijk, ice->cell, s.dirty);
 				if (!ice->alive[i]) {
 					removed++;
 					water += ice->water[i];

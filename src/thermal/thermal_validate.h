@@ -71,4 +71,64 @@ enum thaw_status tv_run(struct thaw_cl *cl, struct thaw_ice *ice,
 /* 1 if every T, E, water of ice and every total is finite. */
 int tv_finite(const struct thaw_ice *ice, const struct thaw_thermal_totals *t);
 
+/*
+ * Bodies off the lattice's axes (thermal_validate_body.c): a sphere of
+ * `across` particles' diameter, or a cube of `across` particles' edge
+ * turned by `angle` degrees about z and then about x (0: on the axes).  A
+ * cell is ice when its centre is inside.
+ */
+enum tv_shape { TV_SPHERE, TV_CUBE };
+struct tv_body {
+	enum tv_shape shape;
+	int across;  /* particles across the diameter or the edge */
+	float angle; /* degrees, cube only */
+	float size;  /* m: the diameter or the edge */
+	float t0;    /* K: every particle's start */
+};
+struct thaw_ice *tv_body_new(const struct tv_body *b);
+/* The smooth body's area and volume (m^2, m^3) and its shadow along -y. */
+double tv_body_area(const struct tv_body *b);
+double tv_body_volume(const struct tv_body *b);
+double tv_body_shadow(const struct tv_body *b);
+
+/* Sum of Eq. 3.3's dA over the ice (m^2), measured as the heat one short
+ * step of air alone gives, over h_air (T_air - T) dt. */
+enum thaw_status tv_air_area(struct thaw_cl *cl, struct thaw_ice *ice, enum thaw_air_area mode,
+			     double *area, struct thaw_error *err);
+
+/*
+ * The body melting in air at T_air with uniform h_air (default conduction,
+ * no sources), against the closed form of a surface held at 0 °C that
+ * recedes at v = h_air (T_air - T_m) / (rho (L + c (T_m - T0))): every face
+ * of the cube and the sphere's radius move at v, so r(t) = r0 - v t and
+ * the melt time is r0 / v (r0 the radius, or half the edge, of the smooth
+ * body of the lattice's volume).  The half-volume time is the closed form's
+ * (1 - 2^(-1/3)) r0 / v.
+ */
+struct tv_melt {
+	struct tv_body body;	     /* in */
+	enum thaw_air_area area;     /* in */
+	float t_air, h_air, dt;	     /* in: K, W/(m^2 K), s */
+	double t_melt, t_exact;	     /* out: s, the last particle gone; closed form */
+	double t_half, t_half_exact; /* out: s, half the volume gone */
+	double area0;		     /* out: initial dA sum over the smooth area */
+	double ms;		     /* out: wall time */
+	int particles;		     /* out */
+};
+enum thaw_status tv_melt_run(struct thaw_cl *cl, struct tv_melt *m, struct thaw_error *err);
+
+/*
+ * The body under a distant source: a black panel at T_s above it, facing
+ * -y, 1.5 times the body's size, `photons` photons a step for `steps`
+ * steps.  absorbed / expected, with expected = shadow x flux (the panel's
+ * flux sigma T_s^4 over the smooth body's shadow along -y).
+ */
+struct tv_shadow {
+	struct tv_body body; /* in */
+	int photons, steps;  /* in */
+	double ratio;	     /* out: absorbed / (shadow x flux) */
+	double lattice;	     /* out: the lattice body's own shadow over the smooth one's */
+};
+enum thaw_status tv_shadow_run(struct thaw_cl *cl, struct tv_shadow *s, struct thaw_error *err);
+
 #endif

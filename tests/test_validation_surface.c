@@ -1,0 +1,155 @@
+/*
+ * test_validation_surface.c — Eq. 3.3's dA against the smooth surface
+ * (thermal.air_area = surface, the default, and faces, the thesis), bodies
+ * melting in air against the closed form r(t) = r0 - v t, and the photons a
+ * body under a distant source absorbs against its shadow (docs/validation.md,
+ * section 11).  Each on the C twin and on OpenCL.
+ */
+#include <math.h>
+#include <stdlib.h>
+
+#include "testutil.h"
+
+#include "../src/thermal/thermal_validate.h"
+#include "cltest.h"
+#include "thaw/import.h"
+#include "thaw/voxel.h"
+
+/* The smooth area's share the surface form must reach: the worst measured
+ * at 16-64 across is 1.3 % (45° cube at 32); the faces form is 46-60 % over. */
+#define AREA_TOL   0.02
+#define FACES_OVER 0.40
+/* The bunny at 64 against its mesh's area, whose five holes the voxel body
+ * closes: measured +3.2 % (faces +46 %). */
+#define BUNNY_TOL 0.04
+/* Photons: the issue's 2 %; the absorbed share equals the lattice body's own
+ * shadow to the photon grid's sampling (measured within 8e-4). */
+#define SHADOW_TOL  0.02
+#define SHADOW_GRID 1e-3
+/* Half the volume melted at 16 across, against the closed form (measured
+ * sphere -8.4 %, cube at 30° -2.5 %, surface; faces -40 %, -35 %): each held
+ * to 1.5 points of the measured, and faces at least 25 % early. */
+#define HALF_SPHERE16 (-0.0839)
+#define HALF_CUBE16   (-0.0250)
+#define HALF_TOL      0.015
+#define FACES_EARLY   0.25
+
+static void area(struct thaw_cl *cl, struct tv_body b)
+{
+	struct thaw_error err = {0};
+	struct thaw_ice *ice = tv_body_new(&b);
+	double surf = 0.0, faces = 0.0;
+	CHECK(ice != NULL);
+	CHECK(tv_air_area(cl, ice, THAW_AIR_AREA_SURFACE, &surf, &err) == THAW_OK);
+	CHECK(tv_air_area(cl, ice, THAW_AIR_AREA_FACES, &faces, &err) == THAW_OK);
+	/* the smooth body of the lattice's volume */
+	double s =
+		tv_body_area(&b) * pow(ice->count * pow(ice->h, 3) / tv_body_volume(&b), 2.0 / 3.0);
+	fprintf(stderr, "%s area %s %d across at %g°: surface %+.2f %%, faces %+.2f %%\n",
+		cl ? "CL" : "C ", b.shape == TV_SPHERE ? "sphere" : "cube", b.across, b.angle,
+		100.0 * (surf / s - 1.0), 100.0 * (faces / s - 1.0));
+	CHECK_NEAR(surf / s, 1.0, AREA_TOL);
+	if (b.angle != 0.0f || b.shape == TV_SPHERE)
+		CHECK(faces / s > 1.0 + FACES_OVER);
+	else
+		CHECK_NEAR(surf, faces, 1e-6 * faces); /* a box on the axes: its faces */
+	thaw_ice_free(ice);
+}
+
+static void bunny(struct thaw_cl *cl)
+{
+	char path[2048];
+	snprintf(path, sizeof(path), "%s/models/bun_zipper.ply",
+		 getenv("THAW_SOURCE_ROOT") ? getenv("THAW_SOURCE_ROOT") : ".");
+	struct thaw_error err = {0};
+	struct thaw_mesh *m = NULL;
+	struct thaw_ice *ice = NULL;
+	if (thaw_import_load(path, &m, &err) != THAW_OK) {
+		CHECK(!"bunny loads");
+		return;
+	}
+	CHECK(thaw_voxelize(m, &(struct thaw_voxel_desc){.resolution = 64}, &ice, &err) == THAW_OK);
+	double mesh = 0.0;
+	for (uint32_t t = 0; t < m->triangle_count; t++) {
+		const float *p[3];
+		for (int k = 0; k < 3; k++)
+			p[k] = m->positions + 3 * m->indices[3 * t + k];
+		double u[3], v[3];
+		for (int k = 0; k < 3; k++) {
+			u[k] = p[1][k] - p[0][k];
+			v[k] = p[2][k] - p[0][k];
+		}
+		double c[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2],
+			       u[0] * v[1] - u[1] * v[0]};
+		mesh += 0.5 * sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+	}
+	double surf = 0.0, faces = 0.0;
+	CHECK(tv_air_area(cl, ice, THAW_AIR_AREA_SURFACE, &surf, &err) == THAW_OK);
+	CHECK(tv_air_area(cl, ice, THAW_AIR_AREA_FACES, &faces, &err) == THAW_OK);
+	fprintf(stderr, "%s area bunny 64: surface %+.2f %%, faces %+.2f %% of the mesh\n",
+		cl ? "CL" : "C ", 100.0 * (surf / mesh - 1.0), 100.0 * (faces / mesh - 1.0));
+	CHECK_NEAR(surf / mesh, 1.0, BUNNY_TOL);
+	CHECK(faces / mesh > 1.0 + FACES_OVER / 2);
+	thaw_ice_free(ice);
+	thaw_mesh_free(m);
+}
+
+static void shadow(struct thaw_cl *cl, struct tv_body b)
+{
+	struct thaw_error err = {0};
+	struct tv_shadow s = {.body = b, .photons = 262144, .steps = 8};
+	CHECK(tv_shadow_run(cl, &s, &err) == THAW_OK);
+	fprintf(stderr, "%s shadow %s at %g°: absorbed / (shadow x flux) %.4f, lattice %.4f\n",
+		cl ? "CL" : "C ", b.shape == TV_SPHERE ? "sphere" : "cube", b.angle, s.ratio,
+		s.lattice);
+	CHECK_NEAR(s.ratio, 1.0, SHADOW_TOL);
+	CHECK_NEAR(s.ratio, s.lattice, SHADOW_GRID);
+}
+
+static void melt(struct thaw_cl *cl, struct tv_body b, double half)
+{
+	struct thaw_error err = {0};
+	double got[2];
+	for (int f = 0; f < 2; f++) {
+		struct tv_melt m = {.body = b,
+				    .area = f ? THAW_AIR_AREA_FACES : THAW_AIR_AREA_SURFACE,
+				    .t_air = 293.15f,
+				    .h_air = 100.0f,
+				    .dt = 10.0f};
+		CHECK(tv_melt_run(cl, &m, &err) == THAW_OK);
+		got[f] = m.t_half / m.t_half_exact - 1.0;
+		fprintf(stderr,
+			"%s melt %s %d across at %g°, %s: half %.0f s (closed %.0f, %+.2f %%), all "
+			"%.0f s (closed %.0f, %+.2f %%)\n",
+			cl ? "CL" : "C ", b.shape == TV_SPHERE ? "sphere" : "cube", b.across,
+			b.angle, f ? "faces" : "surface", m.t_half, m.t_half_exact, 100.0 * got[f],
+			m.t_melt, m.t_exact, 100.0 * (m.t_melt / m.t_exact - 1.0));
+		CHECK(m.t_melt > 0.0);
+	}
+	CHECK_NEAR(got[0], half, HALF_TOL);
+	CHECK(got[1] < -FACES_EARLY);
+}
+
+int main(void)
+{
+	struct thaw_cl *cl = thaw_test_cl();
+	for (int pass = 0; pass < 2; pass++) {
+		struct thaw_cl *c = pass ? cl : NULL;
+		if (pass && !c)
+			break;
+		for (int n = 16; n <= 64; n *= 2) {
+			area(c, (struct tv_body){TV_SPHERE, n, 0.0f, 0.1f, 260.0f});
+			area(c, (struct tv_body){TV_CUBE, n, 30.0f, 0.1f, 260.0f});
+			area(c, (struct tv_body){TV_CUBE, n, 45.0f, 0.1f, 260.0f});
+		}
+		area(c, (struct tv_body){TV_CUBE, 8, 0.0f, 0.1f, 260.0f});
+		bunny(c);
+		shadow(c, (struct tv_body){TV_SPHERE, 32, 0.0f, 0.1f, 100.0f});
+		shadow(c, (struct tv_body){TV_CUBE, 32, 30.0f, 0.1f, 100.0f});
+		shadow(c, (struct tv_body){TV_CUBE, 32, 45.0f, 0.1f, 100.0f});
+		melt(c, (struct tv_body){TV_SPHERE, 16, 0.0f, 0.1f, 272.15f}, HALF_SPHERE16);
+		melt(c, (struct tv_body){TV_CUBE, 16, 30.0f, 0.1f, 272.15f}, HALF_CUBE16);
+	}
+	thaw_cl_destroy(cl);
+	return thaw_test_done();
+}
