@@ -100,36 +100,30 @@ struct job {
 	float *t_out; /* nearest t or occluded flag per ray */
 };
 
+static struct RTCRay make_ray(const float *r)
+{
+	return (struct RTCRay){.org_x = r[0],
+			       .org_y = r[1],
+			       .org_z = r[2],
+			       .tnear = r[3],
+			       .dir_x = r[4],
+			       .dir_y = r[5],
+			       .dir_z = r[6],
+			       .tfar = r[7],
+			       .mask = ~0u};
+}
+
 static void trace_single(struct job *j)
 {
 	struct RTCIntersectContext ctx;
 	for (size_t i = j->begin; i < j->end; i++) {
-		const float *r = j->rays + 8 * i;
+		rtcInitIntersectContext(&ctx);
 		if (j->shadow) {
-			rtcInitIntersectContext(&ctx);
-			struct RTCRay ray = {.org_x = r[0],
-					     .org_y = r[1],
-					     .org_z = r[2],
-					     .tnear = r[3],
-					     .dir_x = r[4],
-					     .dir_y = r[5],
-					     .dir_z = r[6],
-					     .tfar = r[7],
-					     .mask = ~0u};
+			struct RTCRay ray = make_ray(j->rays + 8 * i);
 			rtcOccluded1(j->scene, &ctx, &ray);
 			j->t_out[i] = ray.tfar < 0.0f ? 1.0f : -1.0f;
 		} else {
-			rtcInitIntersectContext(&ctx);
-			struct RTCRayHit rh = {0};
-			rh.ray = (struct RTCRay){.org_x = r[0],
-						 .org_y = r[1],
-						 .org_z = r[2],
-						 .tnear = r[3],
-						 .dir_x = r[4],
-						 .dir_y = r[5],
-						 .dir_z = r[6],
-						 .tfar = r[7],
-						 .mask = ~0u};
+			struct RTCRayHit rh = {.ray = make_ray(j->rays + 8 * i)};
 			rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
 			rtcIntersect1(j->scene, &ctx, &rh);
 			j->t_out[i] =
