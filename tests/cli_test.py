@@ -54,6 +54,9 @@ def main():
     rc, _, err = run('run', '--device', 'gpu')
     check(rc == 2, 'bad --device exits 2')
     one_line_error(err, 'bad --device')
+    rc, _, err = run('run', '--tracer', 'vulkan')
+    check(rc == 2, 'bad --tracer exits 2')
+    one_line_error(err, 'bad --tracer')
 
     with tempfile.TemporaryDirectory() as tmp:
         # A file that does not exist.
@@ -130,6 +133,28 @@ def main():
         check(rc == 3 and not os.path.exists(os.path.join(tmp, 'strict', 'frame_0000.png')),
               '--device cl without OpenCL exits 3 and writes no frame (got %d)' % rc)
         one_line_error(err, '--device cl without OpenCL')
+
+        # The CPU tracer draws the C twin's frame byte for byte; --tracer auto
+        # says under -v which tracer ran, the CPU one where GL is llvmpipe.
+        tiny = ('--frames', '1', '--set', 'render.width=48', '--set', 'render.height=32',
+                '--device', 'ref')
+        frames = {}
+        for tracer in ('cpu', 'ref'):
+            d = os.path.join(tmp, 'tracer-' + tracer)
+            rc, _, err = run('run', '-q', '-o', d, '--tracer', tracer, *tiny)
+            check(rc == 0, '--tracer %s exits 0: %s' % (tracer, err[-300:]))
+            png = os.path.join(d, 'frame_0000.png')
+            if os.path.exists(png):
+                with open(png, 'rb') as f:
+                    frames[tracer] = f.read()
+        check(len(frames) == 2 and frames['cpu'] == frames['ref'],
+              '--tracer cpu writes the C twin\'s frame')
+        rc, _, err = run('run', '-v', '-o', os.path.join(tmp, 'tracer-auto'), *tiny)
+        ran = [l for l in err.splitlines() if '; tracer: ' in l]
+        check(rc == 0 and len(ran) == 1 and re.search(r'tracer: (GL|CPU)\b', ran[0]),
+              '-v names the tracer --tracer auto ran: %r' % err[-400:])
+        if ran and 'llvmpipe' in err:
+            check('tracer: CPU' in ran[0], 'auto traces on the CPU over llvmpipe: %r' % ran)
 
         # An output folder that cannot be made: exit 2, nothing written.
         blocker = write(tmp, 'blocker', 'x')

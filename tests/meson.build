@@ -7,6 +7,11 @@ if get_option('skip_is_failure')
   test_env.set('THAW_SKIP_IS_FAILURE', '1')
 endif
 
+# The CPU tracer (src/trace/trace_cpu.c) against the C twin: the trace_gl
+# and trace_unit scenes, thread counts, instruction sets, edge inputs.
+thaw_tests += [['trace_cpu', files('test_trace_cpu.c'), 'unit',
+  [thaw_trace_dep, trace_fixture_dep], []]]
+
 # Metaballs along a ray (cl/shared/metaball.h), C and OpenCL.  The CL test
 # builds the embedded header with a kernel of its own.  The knob table of
 # docs/metaball.md: meson test --benchmark metaball_knobs.

@@ -6,6 +6,8 @@
  *   output and a diff image are written into the build folder; a person
  *   blesses a new reference by copying the output over.
  * cl-vs-ref: the same frames from --device cl and --device ref agree.
+ * cpu tracer: frame 0 drawn by the CPU tracer is the C twin's byte for byte,
+ *   and matches the golden reference within the same fuzz as GL.
  */
 #include <string.h>
 #include <unistd.h>
@@ -30,21 +32,26 @@
 #define CL_REF_MAX_MEAN 0.5
 #define CL_REF_MAX_BAD	0.005
 
-static int run_scene(struct thaw_scene *s, enum thaw_device dev, const char *dir, int frames,
-		     struct thaw_run_report *rep)
+static int run_traced(struct thaw_scene *s, enum thaw_device dev, enum thaw_tracer tracer,
+		      const char *dir, int frames, struct thaw_run_report *rep)
 {
 	char set[1200];
 	struct thaw_error err = {0};
 	snprintf(set, sizeof(set), "output.dir=%s", dir);
 	CHECK(thaw_scene_set(s, set, &err) == THAW_OK);
-	struct thaw_run_desc d = {
-		.scene = s, .device = dev, .tracer = THAW_TRACER_GL, .frames = frames};
+	struct thaw_run_desc d = {.scene = s, .device = dev, .tracer = tracer, .frames = frames};
 	enum thaw_status st = thaw_run(&d, rep, &err);
 	if (st == THAW_ERR_NO_DEVICE)
 		SKIP("%s", err.message);
 	if (st)
 		thaw_error_print(&err, stderr);
 	return st;
+}
+
+static int run_scene(struct thaw_scene *s, enum thaw_device dev, const char *dir, int frames,
+		     struct thaw_run_report *rep)
+{
+	return run_traced(s, dev, THAW_TRACER_GL, dir, frames, rep);
 }
 
 static uint8_t *load(const char *path, int *w, int *h)
@@ -184,6 +191,34 @@ int main(void)
 		free(gold);
 	}
 	free(out);
+
+	/* The CPU tracer: frame 0 of the CL run drawn by it and by the C twin,
+	 * byte for byte the same (docs/trace.md), and against the golden
+	 * reference within the fuzz GL gets. */
+	char dir_cpu[1024], dir_twin[1024];
+	snprintf(dir_cpu, sizeof(dir_cpu), "%s/golden-cpu", build);
+	snprintf(dir_twin, sizeof(dir_twin), "%s/golden-twin", build);
+	struct thaw_run_report rcpu = {0}, rtwin = {0};
+	CHECK(run_traced(s, THAW_DEVICE_CL, THAW_TRACER_CPU, dir_cpu, 1, &rcpu) == THAW_OK);
+	CHECK(run_traced(s, THAW_DEVICE_CL, THAW_TRACER_REF, dir_twin, 1, &rtwin) == THAW_OK);
+	CHECK(!strcmp(rcpu.tracer, "CPU") && !strcmp(rtwin.tracer, "C"));
+	snprintf(path, sizeof(path), "%s/frame_0000.png", dir_cpu);
+	snprintf(ref_path, sizeof(ref_path), "%s/frame_0000.png", dir_twin);
+	uint8_t *cpu = load(path, &w, &h), *twin = load(ref_path, &w2, &h2);
+	CHECK(cpu && twin && w == w2 && h == h2);
+	if (cpu && twin && w == w2 && h == h2)
+		CHECK(memcmp(cpu, twin, (size_t)w * h * 3) == 0);
+	snprintf(ref_path, sizeof(ref_path), "%s/tests/golden/default_0000.png", src);
+	uint8_t *gold = access(ref_path, F_OK) == 0 ? load(ref_path, &w2, &h2) : NULL;
+	if (cpu && gold && w == w2 && h == h2) {
+		char diff[2100];
+		snprintf(diff, sizeof(diff), "%s/diff_golden_cpu_0000.png", build);
+		CHECK(compare("golden, cpu tracer", cpu, gold, w, h, GOLDEN_MAX_MEAN,
+			      GOLDEN_MAX_BAD, diff));
+	}
+	free(gold);
+	free(cpu);
+	free(twin);
 
 	/* The melt shows: the last frame differs from the first. */
 	snprintf(path, sizeof(path), "%s/frame_%04d.png", dir_cl, frames - 1);

@@ -1,6 +1,6 @@
 /*
  * thaw/bench.h — the benchmarks `thaw bench` runs.  They live in their own
- * libraries (thaw_thermal_bench, thaw_water_bench), linked by the CLI and
+ * libraries (thaw_thermal_bench, thaw_water_bench, thaw_trace_bench), linked by the CLI and
  * the bench executables only, never by the stages.
  */
 #ifndef THAW_BENCH_H
@@ -26,5 +26,16 @@ int thaw_bench_thermal(int argc, char **argv, FILE *out);
  * "--no-ref", "--steps N".  Returns a process exit code.
  */
 int thaw_bench_water(int argc, char **argv, FILE *out);
+
+/**
+ * `thaw bench trace [SCENE] [--runs N] [--size WxH]... [--no-gl] [--no-ref]`:
+ * ms per frame and Mrays/s per ray kind (primary, shadow, secondary) for
+ * each tracer (CPU on all cores and on one, the C twin, GL where it exists)
+ * on the marching-cubes surface of SCENE's ice (default scenes/bunny.json,
+ * under $THAW_SOURCE_ROOT if set) at 320x240, 720x720 and 1920x1080 (or
+ * the --size list), median of N runs (5; the C twin and GL at most 3), as a
+ * Markdown table on out (docs/trace.md).  Returns a process exit code.
+ */
+int thaw_bench_trace(int argc, char **argv, FILE *out);
 
 #endif

@@ -25,7 +25,11 @@
  * a one-line warning.  CL insists (THAW_ERR_NO_DEVICE without it); REF makes
  * no OpenCL call. */
 enum thaw_device { THAW_DEVICE_AUTO = 0, THAW_DEVICE_CL, THAW_DEVICE_REF };
-enum thaw_tracer { THAW_TRACER_AUTO = 0, THAW_TRACER_GL, THAW_TRACER_REF };
+/* AUTO (the default): the fastest for the device at hand, GL on a GPU
+ * driver, the CPU tracer where GL is a software renderer (llvmpipe) or
+ * missing.  GL insists (THAW_ERR_NO_DEVICE without EGL / GL 4.5); CPU and
+ * REF (the single-threaded C twin) make no GL call. */
+enum thaw_tracer { THAW_TRACER_AUTO = 0, THAW_TRACER_GL, THAW_TRACER_REF, THAW_TRACER_CPU };
 
 /* The stages timed per frame, in data-flow order. */
 #define THAW_STAGE_LIST(X)                                                                         \
@@ -48,7 +52,7 @@ const char *thaw_stage_name(enum thaw_stage s);
 struct thaw_run_desc {
 	const struct thaw_scene *scene;
 	enum thaw_device device;
-	enum thaw_tracer tracer; /* AUTO: GL, or the C twin if no EGL/GL 4.5 */
+	enum thaw_tracer tracer; /* AUTO: GL on a GPU driver, else the CPU tracer */
 	int frames;		 /* 0 = scene.simulation.frames */
 	int progress;		 /* 1 = progress line on stderr */
 };
@@ -66,7 +70,7 @@ struct thaw_run_report {
 			      * (to GL) or "host" (C tracer) */
 	char voxel_method[32];
 	char physics[16]; /* the backend that ran: "OpenCL" or "C" */
-	char tracer[16];  /* "GL" or "C" */
+	char tracer[16];  /* "GL", "CPU" or "C" (the C twin) */
 };
 
 /* What thaw_run_check finds a run of the scene would build and hold. */

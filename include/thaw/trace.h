@@ -1,8 +1,10 @@
 /*
  * thaw/trace.h — Whitted ray tracing of the ice mesh and the water
  * particles over a checker floor under a sky gradient (thesis 4.3, Eq.
- * 4.7-4.9): a GL 4.5 compute shader (shaders/trace.comp) and its plain-C
- * twin.  See docs/trace.md.
+ * 4.7-4.9): a GL 4.5 compute shader (shaders/trace.comp), its plain-C
+ * twin, and the CPU tracer, which runs the twin's per-ray code
+ * (cl/shared/trace_ray.h) on worker threads over a wide BVH.  See
+ * docs/trace.md.
  *
  *   struct thaw_trace_gl *t = NULL;
  *   thaw_trace_gl_create(gl, scene, &t, &err);    // compiles the shader for this scene
@@ -16,6 +18,12 @@
  *
  *   // the C twin reads f.verts_host / f.nodes_host instead:
  *   thaw_trace_ref_render(scene, &f, rgb, &err);
+ *
+ *   // the CPU tracer reads them too: the twin's image, on every core
+ *   struct thaw_trace_cpu *c = NULL;
+ *   thaw_trace_cpu_create(&(struct thaw_trace_cpu_desc){0}, &c, &err);
+ *   thaw_trace_cpu_render(c, scene, &f, rgb, &err);   // every frame
+ *   thaw_trace_cpu_destroy(c);
  *
  *   // water: n spheres (4 floats each) and their LBVH (thaw/bvh.h,
  *   // thaw_bvh_build_spheres_*); leave all six fields zero for a dry frame
@@ -107,10 +115,60 @@ enum thaw_status thaw_trace_scene_check(const struct thaw_scene *scene, struct t
 /** C twin: the same image as thaw_trace_gl_render within the tolerance in
  *  docs/trace.md, from f->verts_host, f->nodes_host and, with water,
  *  f->spheres_host and f->sphere_nodes_host.  Single-threaded and slow;
- *  meant for tests and machines without GL. */
+ *  meant for tests and the probe below (thaw_trace_cpu_render draws the
+ *  same image on every core). */
 enum thaw_status thaw_trace_ref_render(const struct thaw_scene *scene,
 				       const struct thaw_trace_frame *f, uint8_t *rgb,
 				       struct thaw_error *err);
+
+/* Rays by kind, as the host tracers count them: a pixel's first ray, the
+ * shadow rays towards the lights, and every reflected or refracted ray. */
+enum thaw_trace_ray_kind {
+	THAW_TRACE_RAY_PRIMARY,
+	THAW_TRACE_RAY_SHADOW,
+	THAW_TRACE_RAY_SECONDARY,
+	THAW_TRACE_RAY_KINDS
+};
+
+/* The CPU tracer (docs/trace.md): the C twin's per-ray code
+ * (cl/shared/trace_ray.h) on worker threads, over an 8-wide tree collapsed
+ * from each frame's LBVH and walked with 8-lane box and 4-lane triangle
+ * tests (AVX2 where the CPU has it, portable vectors elsewhere). */
+struct thaw_trace_cpu_desc {
+	int threads;  /* workers, calling thread included; 0 = the CPUs online; at most 256 */
+	int portable; /* 1: the portable vector code even where AVX2 exists */
+};
+
+struct thaw_trace_cpu_stats { /* the last frame drawn */
+	double build_ms;      /* collapsing the LBVH into the wide tree */
+	double trace_ms;      /* drawing the pixels */
+	uint64_t rays[THAW_TRACE_RAY_KINDS];
+	uint32_t wide_nodes, leaves;
+	int threads;	 /* workers that ran */
+	const char *isa; /* "avx2" or "portable" (static string) */
+};
+
+struct thaw_trace_cpu;
+
+/** A CPU tracer; desc may be NULL (all defaults).  THAW_ERR_RANGE for a
+ *  thread count outside 0..256.  Caller owns *out (thaw_trace_cpu_destroy). */
+enum thaw_status thaw_trace_cpu_create(const struct thaw_trace_cpu_desc *desc,
+				       struct thaw_trace_cpu **out, struct thaw_error *err);
+/** Draw f into rgb (w*h*3 bytes, caller-owned) from its host arrays, as
+ *  thaw_trace_ref_render does, with the same inputs and errors (plus
+ *  THAW_ERR_NOMEM): byte for byte the C twin's image on every scene the
+ *  tests draw (docs/trace.md says why, and where it may differ), whatever
+ *  the thread count.  The wide tree is rebuilt every call, inside it; its
+ *  scratch is kept in t and grows with the triangle count.  Not reentrant
+ *  on one t. */
+enum thaw_status thaw_trace_cpu_render(struct thaw_trace_cpu *t, const struct thaw_scene *scene,
+				       const struct thaw_trace_frame *f, uint8_t *rgb,
+				       struct thaw_error *err);
+/** What the last thaw_trace_cpu_render did (before the first: only threads,
+ *  the count it will start, and isa). */
+void thaw_trace_cpu_stats(const struct thaw_trace_cpu *t, struct thaw_trace_cpu_stats *out);
+/** Accepts NULL. */
+void thaw_trace_cpu_destroy(struct thaw_trace_cpu *t);
 
 /* The C twin's probe: one ray through the very trace() the renderer runs,
  * with every ray it spawns written down (tests/test_reference_trace.c). */

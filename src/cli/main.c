@@ -2,9 +2,9 @@
  * thaw — command line.
  *
  *   thaw run [SCENE] [-o DIR] [--frames N] [--set key=value]... [--device auto|cl|ref]
- *            [--tracer auto|gl|ref] [-q|-v]
+ *            [--tracer auto|gl|cpu|ref] [-q|-v]
  *   thaw check SCENE [--set key=value]...   (refuses what run refuses, writes nothing)
- *   thaw bench thermal|water [options]
+ *   thaw bench thermal|water|trace [options]
  *   thaw --help | --version
  *
  * Exit status: 0 success, 2 bad input (scene, model, command line),
@@ -34,6 +34,9 @@ static const char usage[] =
 	"       thaw bench water [N...] [--no-cl] [--no-ref] [--steps N]\n"
 	"                                      SPH step and neighbour-search time vs water "
 	"particles\n"
+	"       thaw bench trace [SCENE] [--runs N] [--size WxH]... [--no-gl] [--no-ref]\n"
+	"                                      ms per frame and Mrays/s per ray kind of each "
+	"tracer\n"
 	"       thaw --help | --version\n"
 	"\n"
 	"options for run:\n"
@@ -42,7 +45,9 @@ static const char usage[] =
 	"  -s, --set KEY=VALUE    override one scene key, e.g. --set render.width=640\n"
 	"  -d, --device auto|cl|ref  OpenCL kernels where a platform exists, else the C twins\n"
 	"                         (default); OpenCL or fail; the plain-C reference path\n"
-	"  -t, --tracer auto|gl|ref  GL compute tracer, its C twin, or GL if available (default)\n"
+	"  -t, --tracer auto|gl|cpu|ref  the fastest here (default: GL on a GPU driver, else\n"
+	"                         cpu); the GL compute shader or fail; the multi-threaded CPU\n"
+	"                         tracer; the single-threaded C twin\n"
 	"  -q, --quiet            print nothing but errors\n"
 	"  -v, --verbose          print devices, sharing path and set-up details\n"
 	"\n"
@@ -82,12 +87,14 @@ int main(int argc, char **argv)
 	const char *cmd = argv[1];
 	if (!strcmp(cmd, "bench")) {
 		if (argc < 3)
-			return fail_usage("%s", "bench needs a topic: thermal or water");
+			return fail_usage("%s", "bench needs a topic: thermal, water or trace");
 		if (!strcmp(argv[2], "thermal"))
 			return thaw_bench_thermal(argc - 2, argv + 2, stdout);
 		if (!strcmp(argv[2], "water"))
 			return thaw_bench_water(argc - 3, argv + 3, stdout);
-		return fail_usage("unknown bench topic '%s' (thermal or water)", argv[2]);
+		if (!strcmp(argv[2], "trace"))
+			return thaw_bench_trace(argc - 3, argv + 3, stdout);
+		return fail_usage("unknown bench topic '%s' (thermal, water or trace)", argv[2]);
 	}
 	int is_run = !strcmp(cmd, "run"), is_check = !strcmp(cmd, "check");
 	if (!is_run && !is_check)
@@ -141,10 +148,12 @@ int main(int argc, char **argv)
 				desc.tracer = THAW_TRACER_AUTO;
 			else if (!strcmp(optarg, "gl"))
 				desc.tracer = THAW_TRACER_GL;
+			else if (!strcmp(optarg, "cpu"))
+				desc.tracer = THAW_TRACER_CPU;
 			else if (!strcmp(optarg, "ref"))
 				desc.tracer = THAW_TRACER_REF;
 			else
-				return fail_usage("--tracer must be auto, gl or ref, not '%s'",
+				return fail_usage("--tracer must be auto, gl, cpu or ref, not '%s'",
 						  optarg);
 			break;
 		case 'q':

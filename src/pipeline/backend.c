@@ -1,8 +1,8 @@
 /*
  * backend.c — what differs between devices, in one table each: the
  * physics and geometry on OpenCL or on the C twins, the frame drawn by the
- * GL compute tracer or by its C twin.  run_open_backends picks the tables
- * once, when the run starts; the frame loop only calls through them.
+ * GL compute tracer, the CPU tracer or the single-threaded C twin.  run_open_backends picks the
+ * tables once, when the run starts; the frame loop only calls through them.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -31,12 +31,21 @@ enum thaw_status run_open_water(struct run *r, struct thaw_error *err)
 	return THAW_OK;
 }
 
-/* The GL compute tracer, or the C twin: THAW_TRACER_GL insists on GL, AUTO
- * falls back to the C twin with a warning. */
+/* A GL renderer that runs on the CPU: there the CPU tracer is faster
+ * (docs/trace.md, Speed). */
+static int gl_is_software(const struct thaw_gl *gl)
+{
+	const char *d = thaw_gl_describe(gl);
+	return strstr(d, "llvmpipe") || strstr(d, "softpipe") || strstr(d, "SWR");
+}
+
+/* The tracer: THAW_TRACER_GL insists on GL; AUTO takes GL on a GPU driver
+ * and the CPU tracer where GL is a software renderer or missing (with a
+ * warning); CPU and REF open no GL context. */
 static enum thaw_status open_tracer(struct run *r, enum thaw_tracer tracer, struct thaw_error *err)
 {
 	enum thaw_status st;
-	if (tracer != THAW_TRACER_REF) {
+	if (tracer == THAW_TRACER_GL || tracer == THAW_TRACER_AUTO) {
 		struct thaw_error gl_err = {0};
 		st = thaw_gl_create(&r->gl, &gl_err);
 		if (st && tracer == THAW_TRACER_GL) {
@@ -45,9 +54,15 @@ static enum thaw_status open_tracer(struct run *r, enum thaw_tracer tracer, stru
 			return st;
 		}
 		if (st)
-			thaw_log_warn("%s; tracing with the C twin instead", gl_err.message);
+			thaw_log_warn("%s; tracing on the CPU instead", gl_err.message);
 		else
 			thaw_log_verbose("GL: %s", thaw_gl_describe(r->gl));
+		if (!st && tracer == THAW_TRACER_AUTO && gl_is_software(r->gl)) {
+			thaw_log_verbose("GL renders in software: tracing on the CPU, which is "
+					 "faster there");
+			thaw_gl_destroy(r->gl);
+			r->gl = NULL;
+		}
 	}
 	if (r->gl) {
 		struct thaw_error tr_err = {0};
@@ -58,10 +73,17 @@ static enum thaw_status open_tracer(struct run *r, enum thaw_tracer tracer, stru
 			return st;
 		}
 		if (st) {
-			thaw_log_warn("%s; tracing with the C twin instead", tr_err.message);
+			thaw_log_warn("%s; tracing on the CPU instead", tr_err.message);
 			thaw_gl_destroy(r->gl);
 			r->gl = NULL;
 		}
+	}
+	if (!r->gl && tracer != THAW_TRACER_REF) {
+		if ((st = thaw_trace_cpu_create(NULL, &r->cpu_tracer, err)))
+			return st;
+		struct thaw_trace_cpu_stats cs;
+		thaw_trace_cpu_stats(r->cpu_tracer, &cs);
+		thaw_log_verbose("CPU tracer: %d threads, %s", cs.threads, cs.isa);
 	}
 	return THAW_OK;
 }
@@ -366,12 +388,18 @@ static enum thaw_status render_ref(struct run *r, const struct thaw_trace_frame 
 	return thaw_trace_ref_render(r->scene, fr, r->rgb, err);
 }
 
-/* One table per device; a new backend (a CPU tracer, another GPU API) is
- * one more. */
+static enum thaw_status render_cpu(struct run *r, const struct thaw_trace_frame *fr,
+				   struct thaw_error *err)
+{
+	return thaw_trace_cpu_render(r->cpu_tracer, r->scene, fr, r->rgb, err);
+}
+
+/* One table per device; a new backend (another GPU API) is one more. */
 static const struct run_physics physics_cl = {"OpenCL", thermal_cl, water_cl, frame_geometry_cl};
 static const struct run_physics physics_ref = {"C", thermal_ref, water_ref, frame_geometry_ref};
 static const struct run_tracer tracer_gl = {"GL", render_gl};
 static const struct run_tracer tracer_ref = {"C", render_ref};
+static const struct run_tracer tracer_cpu = {"CPU", render_cpu};
 
 enum thaw_status run_open_backends(struct run *r, enum thaw_device device, enum thaw_tracer tracer,
 				   struct thaw_run_report *rep, struct thaw_error *err)
@@ -379,7 +407,7 @@ enum thaw_status run_open_backends(struct run *r, enum thaw_device device, enum 
 	enum thaw_status st = open_tracer(r, tracer, err);
 	if (st)
 		return st;
-	r->tracer_ops = r->tracer ? &tracer_gl : &tracer_ref;
+	r->tracer_ops = r->tracer ? &tracer_gl : r->cpu_tracer ? &tracer_cpu : &tracer_ref;
 	if (device != THAW_DEVICE_REF) {
 		/* AUTO takes OpenCL where a platform exists and the C twins
 		 * otherwise; CL insists.  Any other CL failure is an error. */

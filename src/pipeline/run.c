@@ -60,6 +60,7 @@ void run_release(struct run *r)
 	thaw_share_destroy(r->share);
 	thaw_cl_destroy(r->cl);
 	thaw_trace_gl_destroy(r->tracer);
+	thaw_trace_cpu_destroy(r->cpu_tracer);
 	thaw_gl_destroy(r->gl);
 	thaw_water_free(r->water);
 	thaw_ice_free(r->ice);

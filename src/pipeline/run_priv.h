@@ -36,7 +36,7 @@ struct run_physics {
 
 /* What draws a frame into r->rgb. */
 struct run_tracer {
-	const char *name; /* "GL" or "C" */
+	const char *name; /* "GL", "CPU" or "C" */
 	enum thaw_status (*render)(struct run *r, const struct thaw_trace_frame *fr,
 				   struct thaw_error *err);
 };
@@ -49,6 +49,7 @@ struct run {
 	struct thaw_ice *ice;
 	struct thaw_gl *gl;
 	struct thaw_trace_gl *tracer;
+	struct thaw_trace_cpu *cpu_tracer; /* the CPU tracer, when it draws */
 	struct thaw_cl *cl;
 	struct thaw_share *share;
 	struct thaw_thermal_cl *thermal;

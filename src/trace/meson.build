@@ -3,11 +3,26 @@
 trace_comp_src = custom_target('trace_comp_src',
   input: files('../../shaders/trace.comp'), output: 'trace_comp_src.c',
   command: [python, embed_py, '--name', 'thaw_trace_comp_source', '@INPUT@', '@OUTPUT@'])
+# The CPU tracer's walk (trace_cpu_kernel.c) is compiled once per
+# instruction set; trace_cpu.c picks one at run time.  No -mfma: the walk
+# must give the C twin's floats.
+trace_cpu_args = []
+trace_cpu_isas = [static_library('thaw_trace_cpu_portable', 'trace_cpu_kernel.c',
+  c_args: ['-DTRACE_CPU_ISA=portable', '-Wno-psabi'], include_directories: thaw_inc,
+  dependencies: [thaw_common_dep, m_dep])]
+if host_machine.cpu_family() == 'x86_64' and cc.has_argument('-mavx2')
+  trace_cpu_args += ['-DTHAW_TRACE_CPU_AVX2=1']
+  trace_cpu_isas += [static_library('thaw_trace_cpu_avx2', 'trace_cpu_kernel.c',
+    c_args: ['-DTRACE_CPU_ISA=avx2', '-mavx2', '-Wno-psabi'], include_directories: thaw_inc,
+    dependencies: [thaw_common_dep, m_dep])]
+endif
 thaw_trace_lib = static_library('thaw_trace',
-  ['glctx.c', 'trace_params.c', 'trace_ref.c', 'trace_gl.c', trace_comp_src],
-  include_directories: thaw_inc, dependencies: [thaw_common_dep, epoxy_dep, egl_dep, m_dep])
+  ['glctx.c', 'trace_params.c', 'trace_ref.c', 'trace_gl.c', 'trace_cpu.c', trace_comp_src],
+  c_args: trace_cpu_args, link_whole: trace_cpu_isas,
+  include_directories: thaw_inc,
+  dependencies: [thaw_common_dep, epoxy_dep, egl_dep, m_dep, threads_dep])
 thaw_trace_dep = declare_dependency(link_with: thaw_trace_lib, include_directories: thaw_inc,
-  dependencies: [thaw_common_dep, epoxy_dep, egl_dep, m_dep])
+  dependencies: [thaw_common_dep, epoxy_dep, egl_dep, m_dep, threads_dep])
 # Tests and the benchmark also see trace_fixture.h and trace_params.h; the
 # fixture builds water LBVHs with the bvh stage, as the pipeline does.
 trace_fixture_dep = declare_dependency(include_directories: include_directories('.'),
@@ -27,3 +42,18 @@ trace_bench_exe = executable('bench_trace', files('../../tests/test_trace_gl.c')
   include_directories: [thaw_inc, include_directories('../../tests')],
   dependencies: [thaw_trace_dep, trace_fixture_dep], build_by_default: false)
 benchmark('trace_frame', trace_bench_exe, args: ['--bench'], timeout: 600)
+# Frame times and Mrays/s per ray kind of every tracer on the bunny:
+# `thaw bench trace`, or meson test --benchmark trace_bench.  Not part of the
+# stage: a library of its own, linked only by the bench program and the CLI.
+thaw_trace_bench_lib = static_library('thaw_trace_bench', 'trace_bench.c',
+  include_directories: thaw_inc,
+  dependencies: [thaw_trace_dep, thaw_scene_dep, thaw_import_dep, thaw_voxel_dep,
+                 thaw_surface_dep, thaw_bvh_dep])
+thaw_trace_bench_dep = declare_dependency(link_with: thaw_trace_bench_lib,
+  include_directories: thaw_inc,
+  dependencies: [thaw_trace_dep, thaw_scene_dep, thaw_import_dep, thaw_voxel_dep,
+                 thaw_surface_dep, thaw_bvh_dep])
+trace_bench = executable('trace_bench', 'trace_bench_main.c',
+  include_directories: thaw_inc, dependencies: [thaw_trace_bench_dep], build_by_default: false)
+benchmark('trace_bench', trace_bench, timeout: 3600,
+  env: ['THAW_SOURCE_ROOT=' + meson.project_source_root()])

@@ -60,4 +60,14 @@ enum thaw_status thaw_trace_check_counts(uint32_t tri_count, uint32_t node_count
 enum thaw_status thaw_trace_check_sphere_counts(uint32_t sphere_count, uint32_t node_count,
 						struct thaw_error *err);
 
+struct trace_ctx; /* cl/shared/trace_ray.h */
+
+/** What both host tracers (the C twin, the CPU tracer) run first:
+ *  thaw_trace_params_setup, then THAW_ERR_USAGE for counts without host
+ *  arrays; *c (cleared) reads p and f's host arrays. */
+enum thaw_status thaw_trace_host_setup(const struct thaw_scene *scene,
+				       const struct thaw_trace_frame *f,
+				       struct thaw_trace_params *p, struct trace_ctx *c,
+				       struct thaw_error *err);
+
 #endif
