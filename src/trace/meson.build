@@ -45,7 +45,7 @@ benchmark('trace_frame', trace_bench_exe, args: ['--bench'], timeout: 600)
 # Frame times and Mrays/s per ray kind of every tracer on the bunny:
 # `thaw bench trace`, or meson test --benchmark trace_bench.  Not part of the
 # stage: a library of its own, linked only by the bench program and the CLI.
-thaw_trace_bench_lib = static_library('thaw_trace_bench', 'trace_bench.c',
+thaw_trace_bench_lib = static_library('thaw_trace_bench', ['trace_bench.c', 'trace_dump.c'],
   include_directories: thaw_inc,
   dependencies: [thaw_trace_dep, thaw_scene_dep, thaw_import_dep, thaw_voxel_dep,
                  thaw_surface_dep, thaw_bvh_dep])

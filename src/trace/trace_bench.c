@@ -28,6 +28,7 @@
 #include "thaw/surface.h"
 #include "thaw/trace.h"
 #include "thaw/voxel.h"
+#include "trace_dump.h"
 
 #define MAX_SIZES 8
 #define MAX_RUNS  51
@@ -161,13 +162,13 @@ static void configure(struct thaw_scene *dst, const struct thaw_scene *s, int co
 static int usage(void)
 {
 	fprintf(stderr, "usage: thaw bench trace [SCENE] [--runs N] [--size WxH]... [--no-gl] "
-			"[--no-ref]\n");
+			"[--no-ref] [--dump DIR]\n");
 	return 2;
 }
 
 int thaw_bench_trace(int argc, char **argv, FILE *out)
 {
-	const char *scene_path = NULL;
+	const char *scene_path = NULL, *dump = NULL;
 	int runs = 5, nsizes = 0, no_gl = 0, no_ref = 0;
 	int sizes[MAX_SIZES][2];
 	for (int i = 0; i < argc; i++) {
@@ -184,12 +185,16 @@ int thaw_bench_trace(int argc, char **argv, FILE *out)
 			no_gl = 1;
 		} else if (!strcmp(argv[i], "--no-ref")) {
 			no_ref = 1;
+		} else if (!strcmp(argv[i], "--dump") && i + 1 < argc) {
+			dump = argv[++i];
 		} else if (argv[i][0] != '-' && !scene_path) {
 			scene_path = argv[i];
 		} else {
 			return usage();
 		}
 	}
+	/* --dump: the first --size, else the thesis's 720x720 */
+	int dump_size[2] = {nsizes ? sizes[0][0] : 720, nsizes ? sizes[0][1] : 720};
 	if (nsizes == 0) {
 		static const int def[3][2] = {{320, 240}, {720, 720}, {1920, 1080}};
 		memcpy(sizes, def, sizeof(def));
@@ -209,6 +214,24 @@ int thaw_bench_trace(int argc, char **argv, FILE *out)
 	enum thaw_status st = thaw_scene_load(scene_path, &scene, &err);
 	if (!st)
 		st = load_bunny(scene, &b, &err);
+	if (dump) {
+		if (!st) {
+			struct thaw_scene sc = *scene;
+			sc.render.width = dump_size[0];
+			sc.render.height = dump_size[1];
+			struct thaw_trace_frame f = {.verts_host = b.verts,
+						     .nodes_host = b.nodes,
+						     .tri_count = b.tris,
+						     .node_count = thaw_bvh_node_count(b.tris)};
+			st = trace_bench_dump(&sc, &f, dump, out, &err);
+		}
+		free(b.verts);
+		free(b.nodes);
+		thaw_scene_free(scene);
+		if (st)
+			thaw_error_print(&err, stderr);
+		return thaw_status_exit_code(st);
+	}
 	struct tracer tr[4] = {{.name = "cpu"},
 			       {.name = "cpu, 1 thread"},
 			       {.name = "ref (C twin)", .slow = 1},

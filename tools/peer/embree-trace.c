@@ -223,7 +223,7 @@ static void compare(const char *dir, const char *kind, const float *t, size_t n)
 		free(ref);
 		return;
 	}
-	size_t differ = 0;
+	size_t differ = 0, off = 0, at = 0;
 	double worst = 0.0;
 	for (size_t i = 0; i < n; i++) {
 		int a = t[i] >= 0.0f, b = ref[i] >= 0.0f;
@@ -233,11 +233,14 @@ static void compare(const char *dir, const char *kind, const float *t, size_t n)
 		}
 		if (a && ref[i] > 0.0f) {
 			double e = fabs((double)t[i] - ref[i]) / ref[i];
-			worst = e > worst ? e : worst;
+			off += e > 1e-4;
+			if (e > worst)
+				worst = e, at = i;
 		}
 	}
-	printf("  against thaw: %zu of %zu rays differ in hit or miss (%.3f %%), worst t %.2e\n",
-	       differ, n, 100.0 * (double)differ / (double)n, worst);
+	printf("  against thaw: %zu of %zu rays differ in hit or miss (%.3f %%); %zu hit at t "
+	       "more than 1e-4 apart, worst %.2e (ray %zu: thaw %g, embree %g)\n",
+	       differ, n, 100.0 * (double)differ / (double)n, off, worst, at, ref[at], t[at]);
 	free(ref);
 }
 
