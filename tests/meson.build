@@ -69,6 +69,11 @@ test('mutation_ci', python,
 test('cli', python, args: [files('cli_test.py'), thaw_exe.full_path()],
   depends: thaw_exe, suite: 'unit', env: test_env, timeout: 600,
   workdir: meson.project_build_root())
+# SIGKILL at random moments: stats.jsonl holds exactly the finished frames,
+# whole lines, and no temporary file is left (issue 15).
+test('kill', python, args: [files('kill_test.py'), thaw_exe.full_path()],
+  depends: thaw_exe, suite: 'unit', env: test_env, timeout: 600,
+  workdir: meson.project_build_root())
 # Every scene key just outside its range, and at both ends of it: check and
 # run refuse alike, and run writes nothing.
 test('scene_limits', python, args: [files('scene_limits_test.py'), thaw_exe.full_path()],

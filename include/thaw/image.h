@@ -27,8 +27,4 @@ enum thaw_status thaw_image_read_png(const char *path, int *width, int *height, 
 void thaw_image_diff(const uint8_t *a, const uint8_t *b, int width, int height, int *max_diff,
 		     double *mean_diff);
 
-/** Write a file atomically: data to "<path>.tmp", then rename. */
-enum thaw_status thaw_write_file_atomic(const char *path, const void *data, size_t size,
-					struct thaw_error *err);
-
 #endif

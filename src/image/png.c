@@ -1,11 +1,15 @@
+/* O_TMPFILE and linkat */
+#define _GNU_SOURCE
 #include "thaw/image.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <png.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 /* "<path>.tmp"; 0 if it does not fit (it must never collapse onto path). */
 static int tmp_name(char *buf, size_t size, const char *path)
@@ -14,15 +18,61 @@ static int tmp_name(char *buf, size_t size, const char *path)
 	return n > 0 && (size_t)n < size;
 }
 
-static enum thaw_status finish_atomic(FILE *f, const char *tmp, const char *path,
+/*
+ * The file a frame is written into: an unnamed one in path's folder
+ * (O_TMPFILE), so a run killed while writing leaves nothing behind; it gets
+ * the name tmp only once whole (finish_atomic).  Where the file system has
+ * no O_TMPFILE, tmp itself (*named = 1), which a kill can leave.
+ */
+static FILE *open_temp(const char *path, const char *tmp, int *named)
+{
+	char dir[PATH_MAX];
+	snprintf(dir, sizeof(dir), "%s", path);
+	char *slash = strrchr(dir, '/');
+	if (slash)
+		*(slash == dir ? slash + 1 : slash) = '\0';
+	else
+		snprintf(dir, sizeof(dir), ".");
+	int fd = open(dir, O_TMPFILE | O_WRONLY | O_CLOEXEC, 0644);
+	FILE *f = fd >= 0 ? fdopen(fd, "wb") : NULL;
+	if (f) {
+		*named = 0;
+		return f;
+	}
+	if (fd >= 0)
+		close(fd);
+	*named = 1;
+	return fopen(tmp, "wb");
+}
+
+/* Gives an unnamed file the name tmp (a stale tmp of a killed run goes). */
+static int name_temp(FILE *f, const char *tmp)
+{
+	char self[64];
+	snprintf(self, sizeof(self), "/proc/self/fd/%d", fileno(f));
+	if (linkat(AT_FDCWD, self, AT_FDCWD, tmp, AT_SYMLINK_FOLLOW) == 0)
+		return 0;
+	if (errno != EEXIST || unlink(tmp) != 0)
+		return -1;
+	return linkat(AT_FDCWD, self, AT_FDCWD, tmp, AT_SYMLINK_FOLLOW);
+}
+
+static enum thaw_status finish_atomic(FILE *f, const char *tmp, int named, const char *path,
 				      struct thaw_error *err)
 {
-	int bad = fflush(f) != 0 || ferror(f);
+	/* on disk before the name: a frame in place is a whole frame */
+	int bad = fflush(f) != 0 || ferror(f) || fsync(fileno(f)) != 0;
+	if (!bad && !named) {
+		bad = name_temp(f, tmp) != 0;
+		named = !bad;
+	}
 	bad |= fclose(f) != 0;
 	if (bad) {
-		remove(tmp);
+		int e = errno;
+		if (named)
+			remove(tmp);
 		return thaw_error_set(err, THAW_ERR_WRITE, path, 0, 0, NULL, "write failed: %s",
-				      strerror(errno));
+				      strerror(e));
 	}
 	if (rename(tmp, path) != 0) {
 		int e = errno;
@@ -31,25 +81,6 @@ static enum thaw_status finish_atomic(FILE *f, const char *tmp, const char *path
 				      "cannot rename into place: %s", strerror(e));
 	}
 	return THAW_OK;
-}
-
-enum thaw_status thaw_write_file_atomic(const char *path, const void *data, size_t size,
-					struct thaw_error *err)
-{
-	char tmp[PATH_MAX];
-	if (!tmp_name(tmp, sizeof(tmp), path))
-		return thaw_error_set(err, THAW_ERR_IO, path, 0, 0, NULL, "path too long");
-	FILE *f = fopen(tmp, "wb");
-	if (!f)
-		return thaw_error_set(err, THAW_ERR_IO, path, 0, 0, NULL, "cannot create: %s",
-				      strerror(errno));
-	if (size && fwrite(data, 1, size, f) != size) {
-		fclose(f);
-		remove(tmp);
-		return thaw_error_set(err, THAW_ERR_WRITE, path, 0, 0, NULL, "write failed: %s",
-				      strerror(errno));
-	}
-	return finish_atomic(f, tmp, path, err);
 }
 
 /* libpng reports through these instead of printing its own lines. */
@@ -83,7 +114,8 @@ enum thaw_status thaw_image_write_png(const char *path, int width, int height, c
 		free(rows);
 		return thaw_error_set(err, THAW_ERR_NOMEM, path, 0, 0, NULL, "out of memory");
 	}
-	FILE *f = fopen(tmp, "wb");
+	int named;
+	FILE *f = open_temp(path, tmp, &named);
 	if (!f) {
 		png_destroy_write_struct(&png, &info);
 		free(rows);
@@ -104,13 +136,14 @@ enum thaw_status thaw_image_write_png(const char *path, int width, int height, c
 	png_write_end(png, info);
 	png_destroy_write_struct(&png, &info);
 	free(rows);
-	return finish_atomic(f, tmp, path, err);
+	return finish_atomic(f, tmp, named, path, err);
 
 err_png:
 	png_destroy_write_struct(&png, &info);
 	free(rows);
 	fclose(f);
-	remove(tmp);
+	if (named)
+		remove(tmp);
 	return thaw_error_set(err, THAW_ERR_WRITE, path, 0, 0, NULL, "PNG write failed: %s",
 			      pf.message);
 }

@@ -1,21 +1,23 @@
 #include "stats.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <json-c/json.h>
 #include <limits.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "thaw/image.h"
 #include "thaw/pipeline.h"
 #include "thaw/thermal.h"
 
-/* The lines go to memory; thaw_stats_close writes the file in one go with
- * thaw_write_file_atomic (a temporary name, then renamed into place). */
+/* One line a frame, appended with one write(2) and fsync'd before the
+ * next frame starts, so after a kill the file holds whole lines, one per
+ * frame whose PNG is in place (draw writes the PNG first). */
 struct thaw_stats {
-	FILE *f; /* open_memstream over buf */
-	char *buf;
-	size_t len;
+	int fd;
+	off_t end; /* bytes of whole lines: a failed write is cut back to it */
 	char path[PATH_MAX];
 };
 
@@ -25,13 +27,38 @@ enum thaw_status thaw_stats_open(struct thaw_stats **out, const char *dir, struc
 	if (!s)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
 	snprintf(s->path, sizeof(s->path), "%s/stats.jsonl", dir);
-	s->f = open_memstream(&s->buf, &s->len);
-	if (!s->f) {
+	s->fd = open(s->path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+	if (s->fd < 0) {
+		enum thaw_status st = thaw_error_set(err, THAW_ERR_WRITE, s->path, 0, 0, NULL,
+						     "cannot create: %s", strerror(errno));
 		free(s);
-		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+		return st;
 	}
 	*out = s;
 	return THAW_OK;
+}
+
+/* The whole line, or the file cut back to its last whole line. */
+static int append_line(struct thaw_stats *s, const char *text, size_t len)
+{
+	size_t done = 0;
+	while (done < len) {
+		ssize_t n = write(s->fd, text + done, len - done);
+		if (n < 0 && errno == EINTR)
+			continue;
+		if (n <= 0) {
+			int e = n < 0 ? errno : ENOSPC;
+			if (ftruncate(s->fd, s->end) == 0)
+				lseek(s->fd, s->end, SEEK_SET);
+			errno = e;
+			return -1;
+		}
+		done += (size_t)n;
+	}
+	if (fsync(s->fd) != 0)
+		return -1;
+	s->end += (off_t)len;
+	return 0;
 }
 
 enum thaw_status thaw_stats_write(struct thaw_stats *s, const struct thaw_stats_frame *f,
@@ -72,8 +99,16 @@ enum thaw_status thaw_stats_write(struct thaw_stats *s, const struct thaw_stats_
 	for (int k = 0; k < THAW_STAGE_COUNT; k++)
 		json_object_object_add(ms, thaw_stage_name(k), json_object_new_double(f->ms[k]));
 	json_object_object_add(o, "ms", ms);
-	int bad = fprintf(s->f, "%s\n", json_object_to_json_string_ext(o, JSON_C_TO_STRING_PLAIN)) <
-		  0;
+	size_t len = 0;
+	const char *text = json_object_to_json_string_length(o, JSON_C_TO_STRING_PLAIN, &len);
+	char *line = malloc(len + 1);
+	int bad = !line;
+	if (line) {
+		memcpy(line, text, len);
+		line[len] = '\n';
+		bad = append_line(s, line, len + 1) != 0;
+		free(line);
+	}
 	json_object_put(o);
 	if (bad)
 		return thaw_error_set(err, THAW_ERR_WRITE, s->path, 0, 0, NULL, "write failed: %s",
@@ -83,12 +118,10 @@ enum thaw_status thaw_stats_write(struct thaw_stats *s, const struct thaw_stats_
 
 enum thaw_status thaw_stats_close(struct thaw_stats *s, struct thaw_error *err)
 {
-	int bad = ferror(s->f);
-	bad |= fclose(s->f) != 0; /* sets buf and len */
-	enum thaw_status st = bad ? thaw_error_set(err, THAW_ERR_WRITE, s->path, 0, 0, NULL,
-						   "cannot write: %s", strerror(errno))
-				  : thaw_write_file_atomic(s->path, s->buf, s->len, err);
-	free(s->buf);
+	enum thaw_status st = THAW_OK;
+	if (close(s->fd) != 0)
+		st = thaw_error_set(err, THAW_ERR_WRITE, s->path, 0, 0, NULL, "cannot write: %s",
+				    strerror(errno));
 	free(s);
 	return st;
 }
@@ -97,7 +130,6 @@ void thaw_stats_abort(struct thaw_stats *s)
 {
 	if (!s)
 		return;
-	fclose(s->f);
-	free(s->buf);
+	close(s->fd); /* the finished frames' lines stay, as their PNGs do */
 	free(s);
 }

@@ -5,9 +5,10 @@
  *    "sph_substeps":1000,"sph_time_s":0.02,"sph_ms":850.5,"water_coasted":3,
  *    "ran":["thermal.air","thermal.photons","water","surface","bvh","trace"],
  *    "ms":{"thermal":1.2,"surface":3.4,...}}
- * Kept in memory and written by thaw_stats_close with thaw_write_file_atomic
- * (stats.jsonl.tmp, renamed into place), so a failed run leaves no stats.jsonl
- * at all and no half-written one.
+ * Each frame's line is appended with one write and fsync'd once the frame's
+ * PNG is in place, so after a kill, a full disk or a failed stage the file
+ * holds exactly the finished frames, every line whole; there is no
+ * temporary file.
  */
 #ifndef THAW_STATS_H
 #define THAW_STATS_H
@@ -38,9 +39,10 @@ struct thaw_stats_frame {
 enum thaw_status thaw_stats_open(struct thaw_stats **out, const char *dir, struct thaw_error *err);
 enum thaw_status thaw_stats_write(struct thaw_stats *s, const struct thaw_stats_frame *f,
 				  struct thaw_error *err);
-/** Flush, close and rename into place; frees s. */
+/** Close; frees s. */
 enum thaw_status thaw_stats_close(struct thaw_stats *s, struct thaw_error *err);
-/** Drop what was written (on failure); frees s; accepts NULL. */
+/** Close after a failure, keeping the finished frames' lines; frees s;
+ *  accepts NULL. */
 void thaw_stats_abort(struct thaw_stats *s);
 
 #endif
