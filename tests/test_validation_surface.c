@@ -27,12 +27,22 @@
 #define SHADOW_TOL  0.02
 #define SHADOW_GRID 1e-3
 /* Half the volume melted at 16 across, against the closed form (measured
- * sphere -8.4 %, cube at 30° -2.5 %, surface; faces -40 %, -35 %): each held
- * to 1.5 points of the measured, and faces at least 25 % early. */
-#define HALF_SPHERE16 (-0.0839)
-#define HALF_CUBE16   (-0.0250)
+ * sphere -6.96 %, cube at 30° +0.84 %, surface; faces -40 %, -35 %): each
+ * held to 1.5 points of the measured, and faces at least 25 % early. */
+#define HALF_SPHERE16 (-0.0696)
+#define HALF_CUBE16   0.0084
 #define HALF_TOL      0.015
 #define FACES_EARLY   0.25
+/* The last particle gone at 16 across (measured sphere -12.05 %, cube at
+ * 30° +0.57 %), held to 1.5 points; the issue's 3 % holds for the turned
+ * cubes (at 32: -0.30 % at 30°, -0.44 % at 45°) and is checked on the cube
+ * at 30° at 32 across, C path (the paths agree bit for bit, test_thermal_cl).
+ * The sphere's -12 % (-8.3 % at 32) is the curvature lag of
+ * docs/validation.md, section 11, not yet removed. */
+#define ALL_SPHERE16 (-0.1205)
+#define ALL_CUBE16   0.0057
+#define ALL_TOL	     0.015
+#define MELT_GOAL    0.03
 
 static void area(struct thaw_cl *cl, struct tv_body b)
 {
@@ -106,10 +116,10 @@ static void shadow(struct thaw_cl *cl, struct tv_body b)
 	CHECK_NEAR(s.ratio, s.lattice, SHADOW_GRID);
 }
 
-static void melt(struct thaw_cl *cl, struct tv_body b, double half)
+static void melt(struct thaw_cl *cl, struct tv_body b, double half, double all)
 {
 	struct thaw_error err = {0};
-	double got[2];
+	double got[2], got_all = 0.0;
 	for (int f = 0; f < 2; f++) {
 		struct tv_melt m = {.body = b,
 				    .area = f ? THAW_AIR_AREA_FACES : THAW_AIR_AREA_SURFACE,
@@ -118,6 +128,8 @@ static void melt(struct thaw_cl *cl, struct tv_body b, double half)
 				    .dt = 10.0f};
 		CHECK(tv_melt_run(cl, &m, &err) == THAW_OK);
 		got[f] = m.t_half / m.t_half_exact - 1.0;
+		if (!f)
+			got_all = m.t_melt / m.t_exact - 1.0;
 		fprintf(stderr,
 			"%s melt %s %d across at %g°, %s: half %.0f s (closed %.0f, %+.2f %%), all "
 			"%.0f s (closed %.0f, %+.2f %%)\n",
@@ -127,7 +139,26 @@ static void melt(struct thaw_cl *cl, struct tv_body b, double half)
 		CHECK(m.t_melt > 0.0);
 	}
 	CHECK_NEAR(got[0], half, HALF_TOL);
+	CHECK_NEAR(got_all, all, ALL_TOL);
 	CHECK(got[1] < -FACES_EARLY);
+}
+
+/* The goal: the last particle within 3 % of r0 / v at 32 across. */
+static void melt_goal(struct thaw_cl *cl, struct tv_body b)
+{
+	struct thaw_error err = {0};
+	struct tv_melt m = {.body = b,
+			    .area = THAW_AIR_AREA_SURFACE,
+			    .t_air = 293.15f,
+			    .h_air = 100.0f,
+			    .dt = 10.0f};
+	CHECK(tv_melt_run(cl, &m, &err) == THAW_OK);
+	fprintf(stderr,
+		"%s melt %s %d across at %g°, surface: all %.0f s (closed %.0f, %+.2f %%)\n",
+		cl ? "CL" : "C ", b.shape == TV_SPHERE ? "sphere" : "cube", b.across, b.angle,
+		m.t_melt, m.t_exact, 100.0 * (m.t_melt / m.t_exact - 1.0));
+	CHECK(m.t_melt > 0.0);
+	CHECK_NEAR(m.t_melt / m.t_exact, 1.0, MELT_GOAL);
 }
 
 int main(void)
@@ -147,8 +178,12 @@ int main(void)
 		shadow(c, (struct tv_body){TV_SPHERE, 32, 0.0f, 0.1f, 100.0f});
 		shadow(c, (struct tv_body){TV_CUBE, 32, 30.0f, 0.1f, 100.0f});
 		shadow(c, (struct tv_body){TV_CUBE, 32, 45.0f, 0.1f, 100.0f});
-		melt(c, (struct tv_body){TV_SPHERE, 16, 0.0f, 0.1f, 272.15f}, HALF_SPHERE16);
-		melt(c, (struct tv_body){TV_CUBE, 16, 30.0f, 0.1f, 272.15f}, HALF_CUBE16);
+		melt(c, (struct tv_body){TV_SPHERE, 16, 0.0f, 0.1f, 272.15f}, HALF_SPHERE16,
+		     ALL_SPHERE16);
+		melt(c, (struct tv_body){TV_CUBE, 16, 30.0f, 0.1f, 272.15f}, HALF_CUBE16,
+		     ALL_CUBE16);
+		if (!pass)
+			melt_goal(NULL, (struct tv_body){TV_CUBE, 32, 30.0f, 0.1f, 272.15f});
 	}
 	thaw_cl_destroy(cl);
 	return thaw_test_done();

@@ -41,6 +41,10 @@ typedef uint8_t thaw_thermal_u8;
 /* How far along a face's axis the surface area looks for the neighbouring
  * columns' faces (docs/thermal.md, *Air*): slopes up to 4 are resolved. */
 #define THAW_AREA_REACH 4
+/* The most a particle's area may fall with its melted fraction, as the
+ * exponent p of (1 - f)^p: 2/3 is a lone cube's, the most convex a
+ * lattice particle is (float sums may overshoot it by an ulp). */
+#define THAW_AREA_P_MAX (2.0f / 3.0f)
 
 /* Per-call constants, filled by the host's one setup function
  * (src/thermal/thermal.c) for both paths.  4-byte members only, so the
@@ -146,46 +150,152 @@ THAW_KFN int thaw_thermal_face_height(const struct thaw_thermal_k *k,
 
 /* The surface's slope along e_b at an exposed face s e_a of cell c, from
  * the face heights of the columns either side (central where both exist,
- * one-sided where one does, 0 at an edge). */
+ * one-sided where one does, 0 at an edge).  edge[q] (q = 0: side -1, 1:
+ * side +1) is 1 where that column has no face and the cell beside c is air:
+ * the face ends there in a convex edge of the particle itself. */
 THAW_KFN float thaw_thermal_face_slope(const struct thaw_thermal_k *k,
 				       const THAW_GLOBAL thaw_i32 *cell,
 				       const THAW_GLOBAL thaw_thermal_u8 *alive, const int *c,
-				       int a, int s, int b)
+				       int a, int s, int b, int *edge)
 {
 	int hp = 0, hm = 0;
 	int up = thaw_thermal_face_height(k, cell, alive, c, a, s, b, 1, &hp);
 	int down = thaw_thermal_face_height(k, cell, alive, c, a, s, b, -1, &hm);
+	edge[0] = !down && !thaw_thermal_ice_off(k, cell, alive, c, a, s, 0, b, -1);
+	edge[1] = !up && !thaw_thermal_ice_off(k, cell, alive, c, a, s, 0, b, 1);
 	if (up && down)
 		return 0.5f * (float)(hp - hm);
 	return up ? (float)hp : down ? (float)-hm : 0.0f;
 }
 
+/* tan(phi / 2) of the angle phi between two unit normals, phi at most 90°
+ * (a sharper edge than the lattice's own is not resolved). */
+THAW_KFN float thaw_thermal_half_turn(const float *n, const float *m)
+{
+	float cphi = n[0] * m[0] + n[1] * m[1] + n[2] * m[2];
+	cphi = cphi < 0.0f ? 0.0f : cphi > 1.0f ? 1.0f : cphi;
+	return sqrtf((1.0f - cphi) / (1.0f + cphi));
+}
+
 /*
- * Eq. 3.3's dA from the true surface, in faces (h^2).  A staircase over a
- * surface of unit normal n shows |n_a| exposed faces along axis a per unit
- * of its area, so weighting each face by its |n_a| counts sum_a n_a^2 = 1:
- * the surface's area.  n at a face along a comes from the surface seen as a
- * height field over the other two axes, x_a = X(x_b, x_c): |n_a| =
- * 1 / sqrt(1 + X_b^2 + X_c^2), the slopes from the neighbouring columns'
- * face heights.  A flat face, and a box's faces up to its edges, weigh 1.
+ * Eq. 3.3's dA from the true surface, in faces (h^2), as two numbers:
+ * out[0] = a0, the area of the particle's smooth surface, and out[1] = p,
+ * how that area falls as the particle melts (thaw_thermal_melt_area).
+ *
+ * a0: a staircase over a surface of unit normal n shows |n_a| exposed faces
+ * along axis a per unit of its area, so weighting each face by its |n_a|
+ * counts sum_a n_a^2 = 1: the surface's area.  n at a face along a comes
+ * from the surface seen as a height field over the other two axes, x_a =
+ * X(x_b, x_c): |n_a| = 1 / sqrt(1 + X_b^2 + X_c^2), the slopes from the
+ * neighbouring columns' face heights.  A flat face, and a box's faces up to
+ * their edges, weigh 1.
+ *
+ * p: as the particle melts, its ice moves in by delta (cells) from every
+ * exposed face.  Where a face ends in a convex edge of the particle itself
+ * (the next column has no face and the particle's own face along e_b
+ * meets it), the face's width shrinks by delta tan(phi/2), phi the turn
+ * between the two faces' normals (an offset polygon): tan 45° = 1 at a
+ * box's edge, 0 between two steps of one staircase.  The area falls as
+ * a0 - a1 delta, a1 = sum_f w_f sum tan(phi/2); a layer of area a0 and
+ * volume 1 has delta = f / a0 at melted fraction f, so the area is
+ * a0 (1 - f)^p to first order, p = a1 / a0^2.  A box's edge particle
+ * (p = 1/2), its corner and a lone particle (2/3) shrink exactly so, the
+ * box keeps its shape and its faces recede at one speed; a face without an
+ * edge (p = 0) keeps its area.
  */
-THAW_KFN float thaw_thermal_surface_area(const struct thaw_thermal_k *k, thaw_u32 i,
-					 const THAW_GLOBAL thaw_i32 *nbr,
-					 const THAW_GLOBAL thaw_i32 *ijk,
-					 const THAW_GLOBAL thaw_i32 *cell,
-					 const THAW_GLOBAL thaw_thermal_u8 *alive)
+THAW_KFN void thaw_thermal_surface_area(const struct thaw_thermal_k *k, thaw_u32 i,
+					const THAW_GLOBAL thaw_i32 *nbr,
+					const THAW_GLOBAL thaw_i32 *ijk,
+					const THAW_GLOBAL thaw_i32 *cell,
+					const THAW_GLOBAL thaw_thermal_u8 *alive, float *out)
 {
 	int c[3] = {ijk[3 * i], ijk[3 * i + 1], ijk[3 * i + 2]};
-	float area = 0.0f;
+	float n[6][3], w[6];
+	int edge[6][2][2];
+	float a0 = 0.0f, a1 = 0.0f;
 	for (int f = 0; f < 6; f++) {
+		w[f] = 0.0f;
 		if (nbr[6 * i + f] >= 0)
 			continue;
 		int a = f / 2, s = f % 2 ? 1 : -1; /* nbr order: -x +x -y +y -z +z */
-		float s1 = thaw_thermal_face_slope(k, cell, alive, c, a, s, (a + 1) % 3);
-		float s2 = thaw_thermal_face_slope(k, cell, alive, c, a, s, (a + 2) % 3);
-		area += 1.0f / sqrtf(1.0f + s1 * s1 + s2 * s2);
+		int b1 = (a + 1) % 3, b2 = (a + 2) % 3;
+		float s1 = thaw_thermal_face_slope(k, cell, alive, c, a, s, b1, edge[f][0]);
+		float s2 = thaw_thermal_face_slope(k, cell, alive, c, a, s, b2, edge[f][1]);
+		w[f] = 1.0f / sqrtf(1.0f + s1 * s1 + s2 * s2);
+		/* the outward normal of x_a s = X(x_b, x_c) */
+		n[f][a] = (float)s * w[f];
+		n[f][b1] = -s1 * w[f];
+		n[f][b2] = -s2 * w[f];
+		a0 += w[f];
 	}
-	return area;
+	for (int f = 0; f < 6; f++) {
+		if (w[f] == 0.0f)
+			continue;
+		float shrink = 0.0f;
+		for (int j = 0; j < 2; j++) {
+			int b = (f / 2 + 1 + j) % 3;
+			for (int q = 0; q < 2; q++)
+				if (edge[f][j][q] && w[2 * b + q] != 0.0f)
+					shrink += thaw_thermal_half_turn(n[f], n[2 * b + q]);
+		}
+		a1 += w[f] * shrink;
+	}
+	float p = a0 > 0.0f ? a1 / (a0 * a0) : 0.0f;
+	out[0] = a0;
+	out[1] = p > THAW_AREA_P_MAX ? THAW_AREA_P_MAX : p;
+}
+
+/* x^p for x in (0, 1] and 0 <= p <= 1 from + - * / alone, so C and
+ * OpenCL agree bit for bit: x = m 2^e with m in [1/2, 1), ln m from the
+ * atanh series (|z| <= 1/3, 7 terms: 1e-8), then exp by powers of 2 and a
+ * degree-9 Taylor series on |r| <= ln2 / 2: within 2e-6 of pow. */
+THAW_KFN float thaw_thermal_pow01(float x, float p)
+{
+	const float ln2 = 0.693147181f, inv_ln2 = 1.44269504f;
+	if (x >= 1.0f || p == 0.0f)
+		return 1.0f;
+	if (x < 1e-30f)
+		x = 1e-30f;
+	int e = 0;
+	while (x < 0.5f) {
+		x = x * 2.0f;
+		e--;
+	}
+	float z = (x - 1.0f) / (x + 1.0f), z2 = z * z;
+	/* 2 atanh z = 2 (z + z^3/3 + ... + z^13/13) */
+	float series = 0.153846154f;
+	series = series * z2 + 0.181818182f;
+	series = series * z2 + 0.222222222f;
+	series = series * z2 + 0.285714286f;
+	series = series * z2 + 0.4f;
+	series = series * z2 + 0.666666667f;
+	series = (series * z2 + 2.0f) * z;
+	float y = p * ((float)e * ln2 + series); /* p ln x, in [-70, 0] */
+	int m = (int)(y * inv_ln2 - 0.5f);
+	float r = y - (float)m * ln2;
+	/* e^r = sum r^k / k!, k <= 9 */
+	float ex = 2.75573192e-6f;
+	ex = ex * r + 2.48015873e-5f;
+	ex = ex * r + 1.98412698e-4f;
+	ex = ex * r + 1.38888889e-3f;
+	ex = ex * r + 8.33333333e-3f;
+	ex = ex * r + 4.16666667e-2f;
+	ex = ex * r + 0.166666667f;
+	ex = ex * r + 0.5f;
+	ex = ex * r + 1.0f;
+	ex = ex * r + 1.0f;
+	for (; m < 0; m++)
+		ex = ex * 0.5f;
+	return ex;
+}
+
+/* dA of a particle with smooth-surface area a0 and shrink exponent p
+ * (thaw_thermal_surface_area) when a fraction f of it has melted:
+ * a0 (1 - f)^p, at most its exposed faces (the stability limit's bound). */
+THAW_KFN float thaw_thermal_melt_area(float a0, float p, float f, int faces)
+{
+	float a = a0 * thaw_thermal_pow01(1.0f - f, p);
+	return a > (float)faces ? (float)faces : a;
 }
 
 /* A removal changes the area of every particle whose height search reads
@@ -324,10 +434,14 @@ thaw_thermal_gather(const struct thaw_thermal_k *k, THAW_CONSTANT struct thaw_th
 	if (k->air_area == THAW_K_AREA_SURFACE) {
 		/* Worked out again only when a removal nearby touched it. */
 		if (dirty[i]) {
-			area[i] = thaw_thermal_surface_area(k, i, nbr, ijk, cell, alive);
+			float ap[2];
+			thaw_thermal_surface_area(k, i, nbr, ijk, cell, alive, ap);
+			area[2 * i] = ap[0];
+			area[2 * i + 1] = ap[1];
 			dirty[i] = 0;
 		}
-		da = area[i];
+		da = thaw_thermal_melt_area(area[2 * i], area[2 * i + 1],
+					    thaw_thermal_energy_ratio(k, latent[i]), faces);
 	}
 	float a = thaw_thermal_air_heat(k, t, da); /* Eq. 3.3 */
 	float q = a;

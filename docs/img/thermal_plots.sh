@@ -1,6 +1,7 @@
 #!/bin/sh
 # Draw the thermal plots of docs/validation.md from the Markdown tables that
-# `thaw bench thermal --cube` prints.  Needs gnuplot (apt-get install
+# `thaw bench thermal --cube` prints (the melt-time plot from its "surface"
+# table; --only surface prints it alone).  Needs gnuplot (apt-get install
 # gnuplot-nox); nothing in the build or the tests does.
 #
 #   build/src/thermal/thermal_bench --cube > /tmp/bench.md
@@ -30,6 +31,38 @@ hi=${2:-0}
 # resolution rows start with the model name, so take them by name
 awk -F'|' '/^### /{on=index($0,"error against resolution")>0; next}
 	on && /^\| [a-z]/ {n=$2; gsub(/^ +| +$/,"",n); gsub(/ /,"_",n); print n, $3, $6, $7}' "$bench" >"$tmp/res"
+
+# melt-time rows: body (spaces as _), N, then the six errors in % (surface:
+# half, 90 %, all; faces: the same); the order rows are left out
+awk -F'|' '/^### /{on=index($0,"melt time against resolution")>0; next}
+	on && $3 ~ /^ *[0-9]+ *$/ {n=$2; gsub(/^ +| +$/,"",n); gsub(/ /,"_",n); line=n " " $3
+	for (i = 5; i <= 10; i++) { v = $i; gsub(/[ %+]/, "", v); line = line " " v }; print line}' "$bench" >"$tmp/melt"
+
+# The melt-time plot alone when the file has only that table (--only surface).
+if [ -s "$tmp/melt" ]; then
+gnuplot <<EOF
+set terminal pngcairo size 900,600 font ",11"
+set grid
+set output "$out/thermal_melt.png"
+set title "Bodies melting in air: time until the last particle is gone, against r0 / v"
+set logscale xy
+set xlabel "particles across"
+set ylabel "|melt time error|"
+set format y "%g %%"
+set xrange [6:80]
+set yrange [0.1:100]
+set key outside right
+plot "< grep '^sphere' $tmp/melt" u 2:(abs(\$5)) w lp pt 7 lw 2 t "sphere, surface", \
+     "< grep '^cube_at_30' $tmp/melt" u 2:(abs(\$5)) w lp pt 5 lw 2 t "cube at 30°, surface", \
+     "< grep '^cube_at_45' $tmp/melt" u 2:(abs(\$5)) w lp pt 9 lw 2 t "cube at 45°, surface", \
+     "< grep '^sphere' $tmp/melt" u 2:(abs(\$8)) w lp pt 6 dt 2 t "sphere, faces", \
+     "< grep '^cube_at_30' $tmp/melt" u 2:(abs(\$8)) w lp pt 4 dt 2 t "cube at 30°, faces", \
+     "< grep '^cube_at_45' $tmp/melt" u 2:(abs(\$8)) w lp pt 8 dt 2 t "cube at 45°, faces", \
+     3 w l dt 3 lc rgb "gray" t "the issue's 3 %", \
+     100.0 * 8 / x dt 2 lc rgb "black" t "slope -1"
+EOF
+fi
+[ -s "$tmp/timing" ] || exit 0
 
 gnuplot <<EOF
 set terminal pngcairo size 900,600 font ",11"
@@ -86,6 +119,7 @@ plot "< awk '\$2==\"C\"' $tmp/timing" u 1:3 w lp pt 7 t "C, air", \
      "" u 1:6 w lp pt 4 t "CL, thesis 2h + photons", \
      2.4e-5 * x dt 2 lc rgb "gray" t "linear"
 
+unset logscale
 unset logscale
 set output "$out/thermal_cube.png"
 set title "Default cube scene: ice left against time"

@@ -10,8 +10,9 @@
  * --quick keeps every table small (a few seconds), --cube adds the melt
  * time of the default cube scene (at N voxels a side, default its 32),
  * --no-cl runs the C twin alone, --only
- * prints one table: timing, resolution, profile, dt, closed, photons or
- * cube.
+ * prints one table: timing, resolution, profile, dt, closed, photons,
+ * surface (bodies melting in air against resolution, both forms of Eq.
+ * 3.3's dA) or cube.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -341,8 +342,81 @@ static void photon_noise(struct bench *b)
 	}
 }
 
-/* The default scene's cube (docs/scene-format.md), thermal stage alone. */
-static void cube(struct bench *b)
+/* Bodies off the lattice's axes melting in air (docs/validation.md, section
+ * 11): each form of Eq. 3.3's dA against r(t) = r0 - v t at 8 to 64 across
+ * (8 to 32 with --quick), and the order of convergence of each error. */
+static void surface_melt(struct bench *b)
+{
+	static const struct {
+		const char *name;
+		enum tv_shape shape;
+		float angle;
+	} bodies[] = {{"sphere", TV_SPHERE, 0.0f},
+		      {"cube at 30°", TV_CUBE, 30.0f},
+		      {"cube at 45°", TV_CUBE, 45.0f}};
+	enum { RES = 4 };
+	const int across[RES] = {8, 16, 32, 64};
+	const int res = b->quick ? RES - 1 : RES;
+	fprintf(b->out,
+		"\n### Bodies melting in air: melt time against resolution\n\n"
+		"10 cm bodies at -1 °C, 20 °C air with h = 100 W/(m^2 K), SPH conduction, dt = 10 "
+		"s, "
+		"%s path; errors against r(t) = r0 - v t: half and 90 %% of the volume gone, and "
+		"the "
+		"last particle.\n\n"
+		"| body | N | particles | half, surface | 90 %%, surface | all, surface | half, "
+		"faces "
+		"| 90 %%, faces | all, faces | closed form (s) | ms |\n"
+		"|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+		b->cl ? "CL" : "C");
+	for (size_t k = 0; k < sizeof(bodies) / sizeof(bodies[0]); k++) {
+		double e[RES][6] = {{0}};
+		for (int r = 0; r < res; r++) {
+			struct tv_melt m[2];
+			double ms = 0.0;
+			for (int f = 0; f < 2; f++) {
+				struct thaw_error err = {0};
+				m[f] = (struct tv_melt){.body = {bodies[k].shape, across[r],
+								 bodies[k].angle, 0.1f, 272.15f},
+							.area = f ? THAW_AIR_AREA_FACES
+								  : THAW_AIR_AREA_SURFACE,
+							.t_air = 293.15f,
+							.h_air = 100.0f,
+							.dt = 10.0f};
+				if (tv_melt_run(b->cl, &m[f], &err)) {
+					thaw_error_print(&err, stderr);
+					return;
+				}
+				e[r][3 * f] = m[f].t_half / m[f].t_half_exact - 1.0;
+				e[r][3 * f + 1] = m[f].t_90 / m[f].t_90_exact - 1.0;
+				e[r][3 * f + 2] = m[f].t_melt / m[f].t_exact - 1.0;
+				ms += m[f].ms;
+			}
+			fprintf(b->out, "| %s | %d | %d |", bodies[k].name, across[r],
+				m[0].particles);
+			for (int c = 0; c < 6; c++)
+				fprintf(b->out, " %+.2f %% |", 100.0 * e[r][c]);
+			fprintf(b->out, " %.0f | %.0f |\n", m[0].t_exact, ms);
+		}
+		/* order between successive resolutions: log2 of the error ratio */
+		for (int r = 1; r < res; r++) {
+			fprintf(b->out, "| %s | order %d-%d | |", bodies[k].name, across[r - 1],
+				across[r]);
+			for (int c = 0; c < 6; c++) {
+				double lo = fabs(e[r - 1][c]), hi = fabs(e[r][c]);
+				if (lo > 0.0 && hi > 0.0)
+					fprintf(b->out, " %.2f |", log2(lo / hi));
+				else
+					fprintf(b->out, " – |");
+			}
+			fprintf(b->out, " | |\n");
+		}
+	}
+}
+
+/* The default scene's cube (docs/scene-format.md), thermal stage alone,
+ * with one form of Eq. 3.3's dA. */
+static void cube_one(struct bench *b, enum thaw_air_area area)
 {
 	const int n = b->cube_res;
 	const float side = 0.03f, h = side / n;
@@ -361,7 +435,8 @@ static void cube(struct bench *b)
 					.air_h = 10.0f,
 					.sources = &src,
 					.source_count = 1,
-					.seed = 1};
+					.seed = 1,
+					.air_area = area};
 	struct thaw_thermal_totals t = {0};
 	struct thaw_thermal_cl *tc = NULL;
 	struct thaw_error err = {0};
@@ -374,14 +449,18 @@ static void cube(struct bench *b)
 	double need = m * (ice->heat_capacity * 10.0 + ice->latent_heat);
 	double half = -1.0, p_in0 = 0.0, t0 = thaw_now_ms();
 	const int per_call = 60, max_steps = 6 * 3600;
+	/* The plot script takes the first heading with "Melt time": surface. */
 	fprintf(b->out,
-		"\n### Melt time of the default cube scene\n\n"
+		"\n### %s\n\n"
 		"3 cm cube of %d^3 particles at -10 °C, 20 °C air with h = 10 W/(m^2 K) on "
 		"every face (the floor is not modelled), the 1200 K sphere of r = 1 cm at "
-		"(5, 7, 3) cm with 16384 photons a step, dt = 1 s, %s path.\n\n"
+		"(5, 7, 3) cm with 16384 photons a step, dt = 1 s, thermal.air_area = %s, %s "
+		"path.\n\n"
 		"| simulated time (s) | ice left | air in (J) | photons in (J) |\n"
 		"|---:|---:|---:|---:|\n",
-		n, tc ? "CL" : "C");
+		area == THAW_AIR_AREA_FACES ? "The default cube scene, thesis's faces"
+					    : "Melt time of the default cube scene",
+		n, area == THAW_AIR_AREA_FACES ? "faces" : "surface", tc ? "CL" : "C");
 	int steps = 0;
 	while (steps < max_steps) {
 		p.first_step = (unsigned)steps;
@@ -416,17 +495,24 @@ static void cube(struct bench *b)
 	ice_block_free(ice);
 }
 
+static void cube(struct bench *b)
+{
+	cube_one(b, THAW_AIR_AREA_SURFACE);
+	cube_one(b, THAW_AIR_AREA_FACES);
+}
+
 int thaw_bench_thermal(int argc, char **argv, FILE *out)
 {
 	static const struct {
 		const char *name;
 		void (*run)(struct bench *);
-	} tables[] = {{"timing", timing}, {"resolution", resolution}, {"profile", profile},
-		      {"dt", time_step},  {"closed", closed_forms},   {"photons", photon_noise},
-		      {"cube", cube}};
+	} tables[] = {{"timing", timing},	 {"resolution", resolution},
+		      {"profile", profile},	 {"dt", time_step},
+		      {"closed", closed_forms},	 {"photons", photon_noise},
+		      {"surface", surface_melt}, {"cube", cube}};
 	enum { TABLES = sizeof(tables) / sizeof(tables[0]) };
 	struct bench b = {.out = out, .max = 1000000, .cube_res = 32};
-	int want[TABLES] = {1, 1, 1, 1, 1, 1, 0}, want_cl = 1;
+	int want[TABLES] = {1, 1, 1, 1, 1, 1, 1, 0}, want_cl = 1;
 	for (int a = 1; a < argc; a++) {
 		if (!strcmp(argv[a], "--max") && a + 1 < argc) {
 			b.max = strtol(argv[++a], NULL, 10);

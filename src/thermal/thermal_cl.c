@@ -86,7 +86,7 @@ static enum thaw_status upload(struct thaw_thermal_cl *tc, const struct thaw_ice
 		 "tally buffer"},
 		{2 * g * f, NULL, &tc->scratch[THERMAL_S_AIR], "air sum buffer"},
 		{sizeof(tc->offs), NULL, &tc->scratch[THERMAL_S_OFFSETS], "stencil buffer"},
-		{n * f, NULL, &tc->scratch[THERMAL_S_AREA], "area buffer"},
+		{2 * n * f, NULL, &tc->scratch[THERMAL_S_AREA], "area buffer"}, /* a0, p */
 		{n, NULL, &tc->scratch[THERMAL_S_DIRTY], "area mark buffer"},
 	};
 	for (size_t i = 0; i < sizeof(b) / sizeof(b[0]); i++) {

@@ -21,7 +21,7 @@ static enum thaw_status check_ice(const struct thaw_ice *ice, struct thaw_error 
 
 /* Scratch of one call; the carry starts at zero, as on the device. */
 struct scratch {
-	float *q, *carry, *photon_q, *area;
+	float *q, *carry, *photon_q, *area; /* area: a0, p per particle */
 	uint32_t *hits;
 	uint8_t *dirty; /* 1: area[] to be worked out again (Eq. 3.3's dA) */
 };
@@ -42,7 +42,7 @@ static int scratch_alloc(struct scratch *s, size_t n)
 	s->carry = calloc(n + 1, sizeof(*s->carry));
 	s->photon_q = calloc(n + 1, sizeof(*s->photon_q));
 	s->hits = calloc(n + 1, sizeof(*s->hits));
-	s->area = calloc(n + 1, sizeof(*s->area));
+	s->area = calloc(2 * n + 2, sizeof(*s->area)); /* a0 and p (shared/thermal.h) */
 	s->dirty = malloc(n + 1);
 	if (s->dirty) /* every area is worked out in a call's first gather, as on the device */
 		memset(s->dirty, 1, n + 1);

@@ -102,8 +102,8 @@ enum thaw_status tv_air_area(struct thaw_cl *cl, struct thaw_ice *ice, enum thaw
  * recedes at v = h_air (T_air - T_m) / (rho (L + c (T_m - T0))): every face
  * of the cube and the sphere's radius move at v, so r(t) = r0 - v t and
  * the melt time is r0 / v (r0 the radius, or half the edge, of the smooth
- * body of the lattice's volume).  The half-volume time is the closed form's
- * (1 - 2^(-1/3)) r0 / v.
+ * body of the lattice's volume).  Half the volume is gone at the closed
+ * form's (1 - 2^(-1/3)) r0 / v, 90 % at (1 - 10^(-1/3)) r0 / v.
  */
 struct tv_melt {
 	struct tv_body body;	     /* in */
@@ -111,6 +111,7 @@ struct tv_melt {
 	float t_air, h_air, dt;	     /* in: K, W/(m^2 K), s */
 	double t_melt, t_exact;	     /* out: s, the last particle gone; closed form */
 	double t_half, t_half_exact; /* out: s, half the volume gone */
+	double t_90, t_90_exact;     /* out: s, 90 % of the volume gone */
 	double area0;		     /* out: initial dA sum over the smooth area */
 	double ms;		     /* out: wall time */
 	int particles;		     /* out */

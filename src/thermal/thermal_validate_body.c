@@ -137,6 +137,7 @@ enum thaw_status tv_melt_run(struct thaw_cl *cl, struct tv_melt *m, struct thaw_
 		    (ice->latent_heat + ice->heat_capacity * (t_m - m->body.t0)));
 	m->t_exact = r0 / v;
 	m->t_half_exact = (1.0 - pow(0.5, 1.0 / 3.0)) * r0 / v;
+	m->t_90_exact = (1.0 - pow(0.1, 1.0 / 3.0)) * r0 / v;
 	struct thaw_thermal_params p = {
 		.dt = m->dt, .air_temperature = m->t_air, .air_h = m->h_air, .air_area = m->area};
 	int per_call = (int)(m->t_exact / (500.0 * m->dt));
@@ -145,7 +146,7 @@ enum thaw_status tv_melt_run(struct thaw_cl *cl, struct tv_melt *m, struct thaw_
 	if (cl && (rc = thaw_thermal_cl_create(cl, ice, &tc, err)))
 		goto out;
 	double t = 0.0, v_prev = v0, t_prev = 0.0, t0 = thaw_now_ms();
-	m->t_half = m->t_melt = -1.0;
+	m->t_half = m->t_90 = m->t_melt = -1.0;
 	/* At most three times the closed form: a run that never ends fails. */
 	for (unsigned done = 0; ice->alive_count > 0 && t < 3.0 * m->t_exact; done += per_call) {
 		p.first_step = done;
@@ -159,6 +160,8 @@ enum thaw_status tv_melt_run(struct thaw_cl *cl, struct tv_melt *m, struct thaw_
 		double vol = ice_volume(ice);
 		if (m->t_half < 0.0 && vol <= 0.5 * v0)
 			m->t_half = t_prev + (t - t_prev) * (v_prev - 0.5 * v0) / (v_prev - vol);
+		if (m->t_90 < 0.0 && vol <= 0.1 * v0)
+			m->t_90 = t_prev + (t - t_prev) * (v_prev - 0.1 * v0) / (v_prev - vol);
 		v_prev = vol;
 		t_prev = t;
 	}
