@@ -123,6 +123,14 @@ static void test_scenes(void)
 	struct thaw_trace_frame only = {0};
 	fx_add_water(&only, &w);
 	check_same(&s, &only, "water, no mesh");
+	/* render.water = metaballs (thesis 4.2-4.3): the same scenes */
+	s.render.water = THAW_TRACE_WATER_METABALLS;
+	check_same(&s, &only, "metaballs, no mesh");
+	check_same(&s, &f, "metaballs: ice + floor + 50 drops");
+	s.render.ice_transparency = 1.0f;
+	check_same(&s, &f, "metaballs, opaque ice");
+	fx_scene_full(&s, W, H);
+	s.render.water = THAW_TRACE_WATER_METABALLS;
 
 	/* one triangle: a single node whose children are both ~0 */
 	struct fx_mesh one = {0};
@@ -148,6 +156,8 @@ static void test_scenes(void)
 	fx_build_water(&puddle);
 	fx_add_water(&f, &puddle);
 	check_same(&s, &f, "10k-triangle sphere, 1k drops");
+	s.render.water = THAW_TRACE_WATER_METABALLS;
+	check_same(&s, &f, "10k-triangle sphere, 1k metaballs");
 
 	/* a 1x1 image */
 	fx_scene_full(&s, 1, 1);

@@ -332,6 +332,11 @@ static void test_errors(struct thaw_gl *gl)
 	thaw_gl_buffer_destroy(NULL);
 
 	scene_full(&s);
+	/* GL draws water as spheres only: metaballs are refused, by name */
+	s.render.water = THAW_TRACE_WATER_METABALLS;
+	CHECK(thaw_trace_gl_create(gl, &s, &t, &err) == THAW_ERR_USAGE && !t);
+	CHECK(strcmp(err.key, "render.water") == 0);
+	s.render.water = THAW_TRACE_WATER_SPHERES;
 	mesh_full(&m);
 	CHECK(upload(gl, &m, &vb, &nb) == 0);
 	CHECK(thaw_trace_gl_create(gl, &s, &t, &err) == THAW_OK);

@@ -13,7 +13,8 @@
  *   TRACE_MESH_HIT   the mesh's hit query, bvh_hit's signature (default:
  *                    bvh_hit, the LBVH walk below);
  *   TRACE_WATER_HIT  the water's, water_hit's signature (default: water_hit,
- *                    spheres; metaballs plug in here).
+ *                    spheres, or metaballs for render.water = metaballs:
+ *                    thesis 4.2-4.3, cl/shared/metaball.h; c->metaballs).
  * The probe (log_spawn, log_end) only writes down the rays trace() spawns;
  * c->rays, when set, counts them by kind.
  */
@@ -21,6 +22,7 @@
 #define THAW_CL_SHARED_TRACE_RAY_H
 
 #include "shared/kfn.h"
+#include "shared/metaball.h"
 
 #define FAR	1e30f
 #define DET_EPS 1e-12f /* parallel to the triangle's plane */
@@ -30,7 +32,8 @@ struct ray {
 	thaw_f3 o, d;
 	float w; /* throughput: share of this ray in the pixel */
 	int depth;
-	int id; /* its segment in ctx.log (thaw_trace_ref_ray); unused without one */
+	int id;	    /* its segment in ctx.log (thaw_trace_ref_ray); unused without one */
+	int in_ice; /* metaballs: the ray runs inside the ice, where water is not looked for */
 };
 
 struct trace_wide; /* the CPU tracer's collapsed tree (src/trace/trace_cpu_priv.h) */
@@ -42,6 +45,10 @@ struct trace_ctx {
 	THAW_GLOBAL const float *s;			  /* water spheres, 4 floats each */
 	THAW_GLOBAL const struct thaw_trace_node *snodes; /* their LBVH */
 	int water;					  /* THAW_WATER */
+	int metaballs; /* render.water = metaballs: thesis 4.2-4.3 (the GL tracer refuses it) */
+	float mb_pad;  /* (sqrt 3 - 1) max r: the sphere LBVH's boxes grown to the supports */
+	int mb_brute;  /* gather every ball, no LBVH walk (Experiment 4, no BVH) */
+	uint64_t *mb;  /* metaball queries (thaw_metaball_list_hit calls); NULL: not counted */
 	const struct trace_wide *wide;	/* TRACE_MESH_HIT's tree; NULL in the C twin */
 	uint64_t *rays;			/* rays per enum thaw_trace_ray_kind; NULL: none counted */
 	struct thaw_trace_ray_log *log; /* thaw_trace_ref_ray's probe; NULL when rendering */
@@ -210,12 +217,11 @@ THAW_KFN float sphere_child_hit(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d,
 	return FAR;
 }
 
-/* The per-ray "closest water hit": the nearest sphere surface in (0, tmax)
- * (any_hit: the first found), by the same walk as bvh_hit.  Returns t (tmax
- * if none) and the sphere (-1 if none).  Each sphere is its own surface;
- * metaballs (thesis 4.2, Bezier clipping) will replace this function. */
-THAW_KFN float water_hit(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d, float tmax, int any_hit,
-			 int *sph)
+/* The nearest sphere surface in (0, tmax) (any_hit: the first found), by
+ * the same walk as bvh_hit.  Returns t (tmax if none) and the sphere (-1 if
+ * none).  Each sphere is its own surface (render.water = spheres). */
+THAW_KFN float spheres_hit(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d, float tmax, int any_hit,
+			   int *sph)
 {
 	int stack[THAW_TRACE_BVH_STACK];
 	int sp = 0;
@@ -244,6 +250,160 @@ THAW_KFN float water_hit(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d, float 
 			stack[sp++] = near_c;
 	}
 	return tmax;
+}
+
+/* min and max of numbers that are never NaN (slab distances: finite box,
+ * origin and 1/d): plain compares, which C compilers inline where fminf
+ * is a libm call. */
+THAW_KFN float min_nn(float a, float b)
+{
+	return a < b ? a : b;
+}
+THAW_KFN float max_nn(float a, float b)
+{
+	return a > b ? a : b;
+}
+
+/* Slab test of a sphere-LBVH node grown by pad on every side (the balls'
+ * supports, R = sqrt 3 r): where the ray enters it within [tmin, tmax], or
+ * FAR if it misses it there. */
+THAW_KFN float support_box_hit(thaw_f3 o, thaw_f3 inv_d,
+			       THAW_GLOBAL const struct thaw_trace_node *nd, float pad, float tmin,
+			       float tmax)
+{
+	thaw_f3 pv = thaw_f3_make(pad, pad, pad);
+	thaw_f3 t0 = mul(thaw_f3_sub(thaw_f3_sub(thaw_f3_load(nd->bmin, 0), pv), o), inv_d);
+	thaw_f3 t1 = mul(thaw_f3_sub(thaw_f3_add(thaw_f3_load(nd->bmax, 0), pv), o), inv_d);
+	thaw_f3 tn = thaw_f3_make(min_nn(t0.x, t1.x), min_nn(t0.y, t1.y), min_nn(t0.z, t1.z));
+	thaw_f3 tf = thaw_f3_make(max_nn(t0.x, t1.x), max_nn(t0.y, t1.y), max_nn(t0.z, t1.z));
+	float tnear = max_nn(max_nn(tn.x, tn.y), max_nn(tn.z, tmin));
+	float tfar = min_nn(min_nn(tf.x, tf.y), min_nn(tf.z, tmax));
+	return tnear <= tfar ? tnear : FAR;
+}
+
+/* Thesis 4.2: every ball whose support (R = sqrt 3 r, docs/metaball.md) meets
+ * [l->tmin, l->tmax], gathered from the sphere LBVH into l. */
+THAW_KFN void metaball_gather(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d, thaw_f3 inv_d,
+			      struct thaw_metaball_list *l)
+{
+	int stack[THAW_TRACE_BVH_STACK];
+	int sp = 0;
+	if (c->mb_brute) {
+		for (int i = 0; i < c->p->wcounts[0]; i++) {
+			THAW_GLOBAL const float *s = c->s + 4 * (size_t)i;
+			thaw_metaball_list_add(l, thaw_f3_make(s[0], s[1], s[2]),
+					       THAW_METABALL_R_PER_REQ * s[3], THAW_METABALL_Q, o,
+					       d);
+		}
+		return;
+	}
+	if (support_box_hit(o, inv_d, &c->snodes[0], c->mb_pad, l->tmin, l->tmax) < FAR)
+		stack[sp++] = 0;
+	while (sp > 0) {
+		THAW_GLOBAL const struct thaw_trace_node *nd = &c->snodes[stack[--sp]];
+		int ch[2] = {nd->left, nd->right};
+		/* Once the list is full, a ball entering past t_cut would only be
+		 * dropped (no kept ball enters later than t_cut), so subtrees
+		 * entered past it are not opened: the same list, less walking;
+		 * the nearer child pops first, so t_cut falls early. */
+		float hi = fminf(l->tmax, l->t_cut);
+		float tn[2] = {FAR, FAR};
+		for (int k = 0; k < 2; k++)
+			if (ch[k] >= 0 && ch[k] < c->p->wcounts[1])
+				tn[k] = support_box_hit(o, inv_d, &c->snodes[ch[k]], c->mb_pad,
+							l->tmin, hi);
+		int first = tn[1] > tn[0]; /* the farther, pushed first */
+		for (int j = 0; j < 2; j++) {
+			int k = j ? !first : first;
+			if (ch[k] >= 0) {
+				if (tn[k] < FAR && sp < THAW_TRACE_BVH_STACK)
+					stack[sp++] = ch[k];
+			} else if (~ch[k] < c->p->wcounts[0] && (k == 0 || ch[1] != ch[0])) {
+				THAW_GLOBAL const float *s = c->s + 4 * (size_t)~ch[k];
+				thaw_metaball_list_add(l, thaw_f3_make(s[0], s[1], s[2]),
+						       THAW_METABALL_R_PER_REQ * s[3],
+						       THAW_METABALL_Q, o, d);
+			}
+		}
+	}
+}
+
+/* The first crossing of the water's isosurface (Eq. 4.2) in [tmin, tmax]
+ * (thesis 4.2.6; Fig. 4.11: the mesh's hit is tmax), gathering again from
+ * the list's cut while it answers RESUME.  Returns t (tmax if none), *sph
+ * 0 on a hit (-1 if none) and *ng, the outward normal -grad F there; a ray
+ * that starts inside the water meets its exit. */
+THAW_KFN float metaball_hit(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d, float tmin, float tmax,
+			    int *sph, thaw_f3 *ng)
+{
+	*sph = -1;
+	if (c->p->wcounts[1] == 0)
+		return tmax;
+	thaw_f3 inv_d = thaw_f3_make(safe_inv(d.x), safe_inv(d.y), safe_inv(d.z));
+	/* each pass ends past an entry the last one did not reach */
+	for (int pass = 0; pass <= c->p->wcounts[0]; pass++) {
+		struct thaw_metaball_list l;
+		struct thaw_metaball_hit h;
+		thaw_metaball_list_init(&l, tmin, tmax);
+		metaball_gather(c, o, d, inv_d, &l);
+		if (c->mb)
+			(*c->mb)++;
+		if (thaw_metaball_list_hit(&l, d, (struct thaw_metaball_params){0}, &h)) {
+			*sph = 0;
+			*ng = h.normal;
+			return h.t;
+		}
+		if (!(h.flags & THAW_METABALL_RESUME))
+			break;
+		tmin = h.t;
+	}
+	return tmax;
+}
+
+/* The water's field sum q f at p (Eq. 4.2 without T): the balls whose
+ * support holds p, from the sphere LBVH.  Where it exceeds T the point is
+ * in water: the ice's surface there is a water-ice contact (thesis 4.3). */
+THAW_KFN float water_field_at(const struct trace_ctx *c, thaw_f3 p)
+{
+	int stack[THAW_TRACE_BVH_STACK];
+	int sp = 0;
+	float f = 0.0f;
+	if (c->p->wcounts[1] == 0)
+		return 0.0f;
+	stack[sp++] = 0;
+	while (sp > 0) {
+		THAW_GLOBAL const struct thaw_trace_node *nd = &c->snodes[stack[--sp]];
+		if (p.x < nd->bmin[0] - c->mb_pad || p.y < nd->bmin[1] - c->mb_pad ||
+		    p.z < nd->bmin[2] - c->mb_pad || p.x > nd->bmax[0] + c->mb_pad ||
+		    p.y > nd->bmax[1] + c->mb_pad || p.z > nd->bmax[2] + c->mb_pad)
+			continue;
+		int ch[2] = {nd->left, nd->right};
+		for (int k = 0; k < 2; k++) {
+			if (ch[k] >= 0) {
+				if (ch[k] < c->p->wcounts[1] && sp < THAW_TRACE_BVH_STACK)
+					stack[sp++] = ch[k];
+			} else if (~ch[k] < c->p->wcounts[0] && (k == 0 || ch[1] != ch[0])) {
+				THAW_GLOBAL const float *s = c->s + 4 * (size_t)~ch[k];
+				float R = THAW_METABALL_R_PER_REQ * s[3];
+				thaw_f3 w = thaw_f3_sub(p, thaw_f3_make(s[0], s[1], s[2]));
+				f += thaw_metaball_kernel(thaw_f3_dot(w, w) / (R * R),
+							  THAW_METABALL_Q);
+			}
+		}
+	}
+	return f;
+}
+
+/* The per-ray "closest water hit" in (0, tmax): spheres (any_hit: the first
+ * found) or, for render.water = metaballs, the isosurface (*ng its outward
+ * normal; any_hit makes no difference).  Returns t (tmax if none) and *sph
+ * (-1 if none). */
+THAW_KFN float water_hit(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d, float tmax, int any_hit,
+			 int *sph, thaw_f3 *ng)
+{
+	if (c->metaballs)
+		return metaball_hit(c, o, d, 0.0f, tmax, sph, ng);
+	return spheres_hit(c, o, d, tmax, any_hit, sph);
 }
 
 /* The plug-in points: the mesh's and the water's closest (any_hit: first)
@@ -282,9 +442,70 @@ THAW_KFN thaw_f3 sky(const struct trace_ctx *c, thaw_f3 d)
 			   thaw_f3_scale(v3(c->p->sky_top), s));
 }
 
+/* Crossings a shadow ray follows through ice or water before it gives up
+ * (render.water = metaballs); the light left after 16 bodies of clear ice
+ * (1 - 0.3)^16 = 3e-3 is under any min_intensity worth setting. */
+#define TRACE_SHADOW_CROSSINGS 16
+
+/* The geometric normal of a triangle (CCW seen from outside). */
+THAW_KFN thaw_f3 tri_normal(const struct trace_ctx *c, int tri)
+{
+	thaw_f3 p0 = vert_pos(c, tri, 0);
+	return thaw_f3_normalize(thaw_f3_cross(thaw_f3_sub(vert_pos(c, tri, 1), p0),
+					       thaw_f3_sub(vert_pos(c, tri, 2), p0)));
+}
+
+/* Thesis 4.3's shadows (render.water = metaballs): the light is attenuated
+ * by what the ray passes through, 1 - alpha for each body of ice and each
+ * body of water, counted at the faces where the ray leaves it (a shadow ray
+ * that starts in a puddle pays for it too).  Opaque ice: 0 at its first
+ * face, by the any-hit query. */
+THAW_KFN float shadow_bodies(const struct trace_ctx *c, thaw_f3 o, thaw_f3 l, float dist)
+{
+	THAW_GLOBAL const struct thaw_trace_params *P = c->p;
+	int tri;
+	float uv[2];
+	float vis = 1.0f;
+	if (P->shade[2] <= 0.0f) {
+		TRACE_MESH_HIT(c, o, l, dist, 1, &tri, uv);
+		if (tri >= 0)
+			return 0.0f;
+	} else {
+		float t0 = 0.0f;
+		for (int i = 0; i < TRACE_SHADOW_CROSSINGS; i++) {
+			thaw_f3 q = thaw_f3_add(o, thaw_f3_scale(l, t0));
+			float t = TRACE_MESH_HIT(c, q, l, dist - t0, 0, &tri, uv);
+			if (tri < 0)
+				break;
+			if (thaw_f3_dot(l, tri_normal(c, tri)) > 0.0f)
+				vis *= P->shade[2];
+			t0 += t + P->optics[2];
+			if (t0 >= dist)
+				break;
+		}
+	}
+	if (c->water) {
+		float t0 = 0.0f;
+		for (int i = 0; i < TRACE_SHADOW_CROSSINGS && vis > 0.0f; i++) {
+			int sph;
+			thaw_f3 n;
+			float t = metaball_hit(c, o, l, t0, dist, &sph, &n);
+			if (sph < 0)
+				break;
+			if (thaw_f3_dot(l, n) > 0.0f)
+				vis *= P->shade[3];
+			t0 = t + P->optics[2];
+			if (t0 >= dist)
+				break;
+		}
+	}
+	return vis;
+}
+
 /* Light reaching o from a light dist away along l: 0 behind the floor,
  * 1 - alpha behind ice (one factor however many faces are crossed), times
- * 1 - alpha of water behind water (likewise), else 1. */
+ * 1 - alpha of water behind water (likewise), else 1; with metaballs,
+ * shadow_bodies. */
 THAW_KFN float shadow(const struct trace_ctx *c, thaw_f3 o, thaw_f3 l, float dist)
 {
 	if (floor_hit(c, o, l, dist) > 0.0f)
@@ -293,12 +514,15 @@ THAW_KFN float shadow(const struct trace_ctx *c, thaw_f3 o, thaw_f3 l, float dis
 	float uv[2];
 	if (c->rays)
 		c->rays[THAW_TRACE_RAY_SHADOW]++;
+	if (c->metaballs)
+		return shadow_bodies(c, o, l, dist);
 	TRACE_MESH_HIT(c, o, l, dist, 1, &tri, uv);
 	float vis = tri >= 0 ? c->p->shade[2] : 1.0f;
 	if (c->water) {
 		int sph = -1;
+		thaw_f3 ng;
 		if (vis > 0.0f)
-			TRACE_WATER_HIT(c, o, l, dist, 1, &sph);
+			TRACE_WATER_HIT(c, o, l, dist, 1, &sph, &ng);
 		vis *= sph >= 0 ? c->p->shade[3] : 1.0f;
 	}
 	return vis;
@@ -393,7 +617,7 @@ THAW_KFN thaw_f3 trace(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d)
 	const int stack_size = max_depth > 0 ? max_depth : 1;
 	struct ray stack[THAW_TRACE_MAX_DEPTH > 0 ? THAW_TRACE_MAX_DEPTH : 1];
 	int sp = 0;
-	struct ray r = {o, d, 1.0f, 0, 0};
+	struct ray r = {o, d, 1.0f, 0, 0, 0};
 	if (c->log)
 		r.id = log_spawn(c, &r, -1, THAW_TRACE_SEG_PRIMARY);
 	int alive = 1;
@@ -404,12 +628,14 @@ THAW_KFN thaw_f3 trace(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d)
 		alive = 0;
 		int tri, sph = -1;
 		float uv[2];
+		thaw_f3 wn = r.d; /* the water's outward normal at a metaball hit */
 		if (c->rays)
 			c->rays[r.depth > 0 ? THAW_TRACE_RAY_SECONDARY : THAW_TRACE_RAY_PRIMARY]++;
 		float t = TRACE_MESH_HIT(c, r.o, r.d, FAR, 0, &tri, uv);
-		if (c->water) {
-			/* thesis 4.3: the nearer of the mesh's and the water's hit wins */
-			t = TRACE_WATER_HIT(c, r.o, r.d, t, 0, &sph);
+		if (c->water && !r.in_ice) {
+			/* thesis 4.3: the nearer of the mesh's and the water's hit
+			 * wins; the mesh's is the metaballs' tmax (Fig. 4.11) */
+			t = TRACE_WATER_HIT(c, r.o, r.d, t, 0, &sph, &wn);
 			if (sph >= 0)
 				tri = -1;
 		}
@@ -434,11 +660,14 @@ THAW_KFN thaw_f3 trace(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d)
 		thaw_f3 nf, n, albedo;
 		float alpha, n1, n2;
 		int clear;
+		int inside;
 		if (sph >= 0) {
 			THAW_GLOBAL const float *sp_c = c->s + 4 * (size_t)sph;
-			thaw_f3 ng = thaw_f3_normalize(
-				thaw_f3_sub(p, thaw_f3_make(sp_c[0], sp_c[1], sp_c[2])));
-			int inside = thaw_f3_dot(r.d, ng) > 0.0f; /* leaving this sphere */
+			thaw_f3 ng = c->metaballs
+					     ? wn
+					     : thaw_f3_normalize(thaw_f3_sub(
+						       p, thaw_f3_make(sp_c[0], sp_c[1], sp_c[2])));
+			inside = thaw_f3_dot(r.d, ng) > 0.0f; /* leaving this sphere (the water) */
 			nf = inside ? thaw_f3_scale(ng, -1.0f) : ng;
 			n = nf;
 			albedo = v3(P->water);
@@ -451,7 +680,7 @@ THAW_KFN thaw_f3 trace(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d)
 			thaw_f3 ng = thaw_f3_normalize(
 				thaw_f3_cross(thaw_f3_sub(vert_pos(c, tri, 1), p0),
 					      thaw_f3_sub(vert_pos(c, tri, 2), p0)));
-			int inside = thaw_f3_dot(r.d, ng) > 0.0f;
+			inside = thaw_f3_dot(r.d, ng) > 0.0f;
 			nf = inside ? thaw_f3_scale(ng, -1.0f) : ng;
 			n = thaw_f3_add(thaw_f3_add(thaw_f3_scale(vert_nrm(c, tri, 0),
 								  1.0f - uv[0] - uv[1]),
@@ -460,15 +689,21 @@ THAW_KFN thaw_f3 trace(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d)
 			n = inside ? thaw_f3_scale(n, -1.0f) : n;
 			n = thaw_f3_dot(n, r.d) < 0.0f ? thaw_f3_normalize(n) : nf;
 			albedo = v3(P->ice);
+			/* thesis 4.3: where the ice touches water (its surface inside
+			 * the water's isosurface) the other medium is water */
+			float n_out =
+				c->metaballs && c->water && water_field_at(c, p) > THAW_METABALL_T
+					? P->optics[3]
+					: 1.0f;
 			alpha = 1.0f;
-			n1 = 1.0f;
+			n1 = n_out;
 			n2 = P->optics[0];
 			clear = refraction;
 			if (refraction) {
 				/* alpha was paid on the way in */
 				alpha = inside ? 0.0f : P->ice[3];
-				n1 = inside ? P->optics[0] : 1.0f;
-				n2 = inside ? 1.0f : P->optics[0];
+				n1 = inside ? P->optics[0] : n_out;
+				n2 = inside ? n_out : P->optics[0];
 			}
 		}
 		float cos_i = -thaw_f3_dot(r.d, n);
@@ -487,8 +722,12 @@ THAW_KFN thaw_f3 trace(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d)
 		if (wr >= P->optics[1] && sp < stack_size) {
 			/* Eq. 4.8: R_s = D - 2 (D.n) n, pushed */
 			thaw_f3 rd = thaw_f3_sub(r.d, thaw_f3_scale(n, 2.0f * thaw_f3_dot(r.d, n)));
-			struct ray s = {thaw_f3_add(p, thaw_f3_scale(nf, P->optics[2])), rd, wr,
-					r.depth + 1, 0};
+			struct ray s = {thaw_f3_add(p, thaw_f3_scale(nf, P->optics[2])),
+					rd,
+					wr,
+					r.depth + 1,
+					0,
+					r.in_ice};
 			if (c->log)
 				s.id = log_spawn(c, &s, r.id, THAW_TRACE_SEG_REFLECTED);
 			stack[sp++] = s;
@@ -499,8 +738,14 @@ THAW_KFN thaw_f3 trace(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d)
 		if (k >= 0.0f && wt >= P->optics[1]) {
 			thaw_f3 td = thaw_f3_add(thaw_f3_scale(r.d, eta),
 						 thaw_f3_scale(n, eta * cos_i - sqrtf(k)));
+			/* into the ice when it enters it; out of it when it leaves */
+			int in_ice = c->metaballs && sph < 0 ? !inside : 0;
 			struct ray s = {thaw_f3_sub(p, thaw_f3_scale(nf, P->optics[2])),
-					thaw_f3_normalize(td), wt, r.depth + 1, 0};
+					thaw_f3_normalize(td),
+					wt,
+					r.depth + 1,
+					0,
+					in_ice};
 			if (c->log)
 				s.id = log_spawn(c, &s, r.id, THAW_TRACE_SEG_REFRACTED);
 			r = s;

@@ -37,8 +37,10 @@
  * triangle ~child; n triangles have n-1 nodes, one triangle has one node
  * whose children are both ~0, none has none).  Water particles: spheres of
  * THAW_TRACE_FLOATS_PER_SPHERE floats (centre x, y, z, radius; m) with an
- * LBVH of the same node layout and count rule; each sphere is a surface of
- * its own (overlaps are not merged; docs/trace.md).  Output: sRGB, 8 bits
+ * LBVH of the same node layout and count rule; with render.water = spheres
+ * each sphere is a surface of its own, with metaballs (host tracers only)
+ * each is a ball of support sqrt(3) radius and the drops merge into one
+ * isosurface (thesis 4.2; docs/trace.md).  Output: sRGB, 8 bits
  * per channel, packed RGB, w*h*3 bytes.
  */
 #ifndef THAW_TRACE_H
@@ -56,10 +58,15 @@
  * camera.fov_deg keys take the same limits): image sides in pixels, the
  * refractive indices, the vertical field of view in degrees. */
 #define THAW_TRACE_MAX_SIDE 16384
-#define THAW_TRACE_IOR_MIN  1.0f
-#define THAW_TRACE_IOR_MAX  3.0f
-#define THAW_TRACE_FOV_MIN  1.0f
-#define THAW_TRACE_FOV_MAX  179.0f
+/* render.water: how the water particles are drawn (docs/trace.md) */
+enum thaw_trace_water {
+	THAW_TRACE_WATER_SPHERES = 0, /* each particle its own sphere (GL, CPU, C twin) */
+	THAW_TRACE_WATER_METABALLS,   /* thesis 4.2-4.3: one isosurface (CPU, C twin) */
+};
+#define THAW_TRACE_IOR_MIN 1.0f
+#define THAW_TRACE_IOR_MAX 3.0f
+#define THAW_TRACE_FOV_MIN 1.0f
+#define THAW_TRACE_FOV_MAX 179.0f
 /* Node-index stack of the BVH walk: deeper trees lose their deepest nodes. */
 #define THAW_TRACE_BVH_STACK	     64
 #define THAW_TRACE_FLOATS_PER_TRI    18
@@ -86,6 +93,11 @@ struct thaw_trace_frame {		    /* what one frame draws */
 	const float *spheres_host;		   /* C twin inputs */
 	const void *sphere_nodes_host;
 	uint32_t sphere_count, sphere_node_count;
+	/* render.water = metaballs, host tracers: gather every ball for every
+	 * ray instead of walking their LBVH (Experiment 4's "no BVH" row,
+	 * thaw bench trace --no-water-bvh); hits differ only by the order
+	 * of Eq. 4.5's sums. */
+	int metaball_no_bvh;
 };
 
 struct thaw_trace_gl;
@@ -143,6 +155,7 @@ struct thaw_trace_cpu_stats { /* the last frame drawn */
 	double build_ms;      /* collapsing the LBVH into the wide tree */
 	double trace_ms;      /* drawing the pixels */
 	uint64_t rays[THAW_TRACE_RAY_KINDS];
+	uint64_t metaball_queries; /* thaw_metaball_list_hit calls (render.water = metaballs) */
 	uint32_t wide_nodes, leaves;
 	int threads;	 /* workers that ran */
 	const char *isa; /* "avx2" or "portable" (static string) */

@@ -31,6 +31,10 @@ thaw_tests += [
   ['trace_unit', files('../../tests/test_trace.c'), 'unit', [thaw_trace_dep, trace_fixture_dep], []],
   ['trace_gl', files('../../tests/test_trace_gl.c'), 'gl', [thaw_trace_dep, trace_fixture_dep], []],
 ]
+# Water as metaballs in the host tracers (render.water = metaballs): the LBVH
+# gather against brute force, discs, merging, Snell at water-ice, shadows.
+thaw_tests += [['trace_metaball', files('../../tests/test_trace_metaball.c'), 'unit',
+  [thaw_trace_dep, trace_fixture_dep, m_dep], []]]
 thaw_tests += [['reference_trace', files('../../tests/test_reference_trace.c'), 'unit',
   [thaw_trace_dep, trace_fixture_dep], []]]
 # The bvh stage's unit test: trees built by thaw_bvh_build*_ref, hits found by

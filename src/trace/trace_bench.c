@@ -16,6 +16,7 @@
  * rate is given by wall time and, in brackets, by process CPU time (Mrays
  * per CPU second, all threads), which a shared machine disturbs less.
  */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -161,16 +162,217 @@ static void configure(struct thaw_scene *dst, const struct thaw_scene *s, int co
 
 static int usage(void)
 {
-	fprintf(stderr, "usage: thaw bench trace [SCENE] [--runs N] [--size WxH]... [--no-gl] "
-			"[--no-ref] [--dump DIR]\n");
+	fprintf(stderr,
+		"usage: thaw bench trace [SCENE] [--runs N] [--size WxH]... [--no-gl] "
+		"[--no-ref] [--dump DIR] [--metaballs N]... [--no-water-bvh] [--picture DIR]\n");
 	return 2;
+}
+
+/* The puddle of --metaballs: n drops on a jittered lattice of spacing dx
+ * (r_eq = 0.62 dx, the SPH spacing's ball, docs/metaball.md), two layers
+ * on the floor in a square centred in front of the ice, as melt water
+ * lies; a fixed sequence. */
+#define PUDDLE_DX 0.0024f /* m: about the bunny's lattice cell (15 cm / 64) */
+static void puddle(float *sph, uint32_t n, float floor_y, float bmin[3], float bmax[3])
+{
+	uint32_t side = 1;
+	while (2 * side * side < n)
+		side++;
+	uint64_t x = 0x9e3779b97f4a7c15ull;
+	for (int a = 0; a < 3; a++)
+		bmin[a] = 1e30f, bmax[a] = -1e30f;
+	for (uint32_t i = 0; i < n; i++) {
+		uint32_t layer = i / (side * side), k = i % (side * side);
+		float p[3] = {((float)(k % side) - 0.5f * (float)side) * PUDDLE_DX,
+			      floor_y + (0.6f + (float)layer) * PUDDLE_DX,
+			      0.04f + ((float)(k / side) - 0.5f * (float)side) * PUDDLE_DX};
+		for (int a = 0; a < 3; a++) {
+			x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+			p[a] += 0.2f * PUDDLE_DX * ((float)(x >> 40) / (float)(1 << 24) - 0.5f);
+			sph[4 * i + a] = p[a];
+		}
+		sph[4 * i + 3] = 0.62f * PUDDLE_DX;
+		for (int a = 0; a < 3; a++) {
+			bmin[a] = fminf(bmin[a], p[a] - sph[4 * i + 3]);
+			bmax[a] = fmaxf(bmax[a], p[a] + sph[4 * i + 3]);
+		}
+	}
+}
+
+/* --picture DIR: merging drops close up (docs/trace.md), as metaballs and
+ * as spheres, DIR/drops_metaballs.ppm and DIR/drops_spheres.ppm: pairs of
+ * drops of r_eq 5 mm whose centres are 1.8 to 2.8 r_eq apart (spheres touch
+ * at 2, metaballs join up to 2.39), a row of seven at 1.6 r_eq and a lone
+ * drop, on the floor. */
+static enum thaw_status picture(const char *dir, const struct thaw_scene *scene, struct tracer *tr,
+				struct thaw_error *err)
+{
+	const float r = 0.005f, y = scene->floor.height + 0.8f * r;
+	float sph[64 * 4], lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+	uint32_t n = 0;
+	for (int k = 0; k < 6; k++) { /* pairs, left to right */
+		float gap = (1.8f + 0.2f * (float)k) * r, x = (-0.06f + 0.024f * (float)k);
+		for (int j = 0; j < 2; j++) {
+			float *q = sph + 4 * n++;
+			q[0] = x + (j ? 0.5f : -0.5f) * gap, q[1] = y, q[2] = 0.0f, q[3] = r;
+		}
+	}
+	for (int j = 0; j < 7; j++) { /* a row behind */
+		float *q = sph + 4 * n++;
+		q[0] = -0.03f + 1.6f * r * (float)j, q[1] = y, q[2] = -0.03f, q[3] = r;
+	}
+	float *q = sph + 4 * n++; /* a lone drop in front */
+	q[0] = 0.0f, q[1] = y, q[2] = 0.025f, q[3] = r;
+	for (uint32_t i = 0; i < n; i++)
+		for (int a = 0; a < 3; a++) {
+			lo[a] = fminf(lo[a], sph[4 * i + a] - r);
+			hi[a] = fmaxf(hi[a], sph[4 * i + a] + r);
+		}
+	struct thaw_bvh_node nodes[64];
+	enum thaw_status st = thaw_bvh_build_spheres_ref(sph, n, lo, hi, nodes, err);
+	struct thaw_scene sc = *scene;
+	sc.render.width = 960;
+	sc.render.height = 400;
+	sc.floor.checker = 0.01f;
+	sc.camera.position[0] = 0.0f, sc.camera.position[1] = y + 0.045f;
+	sc.camera.position[2] = 0.1f;
+	sc.camera.look_at[0] = 0.0f, sc.camera.look_at[1] = y, sc.camera.look_at[2] = -0.005f;
+	sc.camera.fov_deg = 40.0f;
+	struct thaw_trace_frame f = {.spheres_host = sph,
+				     .sphere_nodes_host = nodes,
+				     .sphere_count = n,
+				     .sphere_node_count = thaw_bvh_node_count(n)};
+	uint8_t *rgb = malloc((size_t)sc.render.width * sc.render.height * 3);
+	if (!rgb)
+		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+	for (int k = 0; k < 2 && !st; k++) {
+		sc.render.water = k ? THAW_TRACE_WATER_SPHERES : THAW_TRACE_WATER_METABALLS;
+		st = thaw_trace_cpu_render(tr->cpu, &sc, &f, rgb, err);
+		char path[4096];
+		snprintf(path, sizeof(path), "%s/drops_%s.ppm", dir, k ? "spheres" : "metaballs");
+		FILE *o = st ? NULL : fopen(path, "wb");
+		if (!st && !o)
+			st = thaw_error_set(err, THAW_ERR_IO, path, 0, 0, NULL, "cannot create");
+		if (o) {
+			fprintf(o, "P6\n%d %d\n255\n", sc.render.width, sc.render.height);
+			fwrite(rgb, 3, (size_t)sc.render.width * sc.render.height, o);
+			fclose(o);
+		}
+	}
+	free(rgb);
+	return st;
+}
+
+/* --metaballs: the CPU tracer (GL refuses metaballs; the C twin draws the
+ * same bytes, slower) on the bunny with n metaballs, the water LBVH (the
+ * bvh stage's C build, timed) or none (every ball gathered per ray). */
+static enum thaw_status bench_water(FILE *out, const struct thaw_scene *scene,
+				    const struct bunny *b, struct tracer *tr, int sizes[][2],
+				    int nsizes, const int *counts, int ncounts, int no_bvh,
+				    int runs, struct thaw_error *err)
+{
+	enum thaw_status st = THAW_OK;
+	fprintf(out, "\n### metaballs (render.water = metaballs), CPU tracer\n\n"
+		     "| size | metaballs | water BVH | BVH build ms | tracer | frame ms | frame "
+		     "CPU ms | depth 0 ms | metaball queries |\n"
+		     "|---|---:|---|---:|---|---:|---:|---:|---:|\n");
+	for (int ci = 0; ci < ncounts && !st; ci++) {
+		uint32_t n = (uint32_t)counts[ci];
+		float *sph = malloc((size_t)(n ? n : 1) * 4 * sizeof(float));
+		struct thaw_bvh_node *nodes = calloc(thaw_bvh_node_count(n) + 1, sizeof(*nodes));
+		float lo[3], hi[3];
+		if (!sph || !nodes) {
+			free(sph);
+			free(nodes);
+			return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
+					      "out of memory");
+		}
+		puddle(sph, n, scene->floor.height, lo, hi);
+		double t0 = thaw_now_ms();
+		if (n)
+			st = thaw_bvh_build_spheres_ref(sph, n, lo, hi, nodes, err);
+		double build = thaw_now_ms() - t0;
+		for (int si = 0; si < nsizes && !st; si++) {
+			int w = sizes[si][0], h = sizes[si][1];
+			uint8_t *rgb = malloc((size_t)w * h * 3);
+			if (!rgb) {
+				st = thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
+						    "out of memory");
+				break;
+			}
+			for (int nb = 0; nb <= (no_bvh && n) && !st; nb++)
+				for (int ti = 0; ti < 2 && !st; ti++) {
+					if (nb && ti)
+						continue; /* no BVH: all cores only */
+					struct thaw_trace_frame f = {
+						.verts_host = b->verts,
+						.nodes_host = b->nodes,
+						.tri_count = b->tris,
+						.node_count = thaw_bvh_node_count(b->tris),
+						.spheres_host = sph,
+						.sphere_nodes_host = nodes,
+						.sphere_count = n,
+						.sphere_node_count = thaw_bvh_node_count(n),
+						.metaball_no_bvh = nb};
+					if (!n)
+						f.sphere_node_count = 0;
+					double ms[2] = {0, 0}, cpu[2] = {0, 0}, bld;
+					struct thaw_scene sc;
+					/* no BVH is slow: one full frame, no warm-up */
+					for (int c = 0; c < (nb ? 1 : 2) && !st; c++) {
+						configure(&sc, scene, c ? DEPTH0 : FULL, w, h);
+						sc.render.water = THAW_TRACE_WATER_METABALLS;
+						if (nb) {
+							double t1 = thaw_now_ms(), c1 = cpu_ms();
+							st = render(&tr[ti], c, &sc, &f, rgb, err);
+							ms[c] = thaw_now_ms() - t1;
+							cpu[c] = cpu_ms() - c1;
+						} else {
+							st = time_frames(&tr[ti], c, &sc, &f, rgb,
+									 runs, &ms[c], &cpu[c],
+									 &bld, err);
+						}
+					}
+					if (st)
+						break;
+					/* the full frame's queries */
+					if (!nb) {
+						configure(&sc, scene, FULL, w, h);
+						sc.render.water = THAW_TRACE_WATER_METABALLS;
+						st = thaw_trace_cpu_render(tr[ti].cpu, &sc, &f, rgb,
+									   err);
+					}
+					struct thaw_trace_cpu_stats cs;
+					thaw_trace_cpu_stats(tr[ti].cpu, &cs);
+					char bs[32] = "—", d0[32] = "—";
+					if (!nb)
+						snprintf(d0, sizeof(d0), "%.1f", ms[1]);
+					if (n && !nb)
+						snprintf(bs, sizeof(bs), "%.2f", build);
+					fprintf(out,
+						"| %dx%d | %u | %s | %s | %s | %.1f | %.0f | %s | "
+						"%llu |\n",
+						w, h, n,
+						!n   ? "—"
+						: nb ? "none"
+						     : "LBVH (C build)",
+						bs, tr[ti].name, ms[0], cpu[0], d0,
+						(unsigned long long)cs.metaball_queries);
+					fflush(out);
+				}
+			free(rgb);
+		}
+		free(sph);
+		free(nodes);
+	}
+	return st;
 }
 
 int thaw_bench_trace(int argc, char **argv, FILE *out)
 {
-	const char *scene_path = NULL, *dump = NULL;
-	int runs = 5, nsizes = 0, no_gl = 0, no_ref = 0;
-	int sizes[MAX_SIZES][2];
+	const char *scene_path = NULL, *dump = NULL, *picture_dir = NULL;
+	int runs = 5, nsizes = 0, no_gl = 0, no_ref = 0, ncounts = 0, no_water_bvh = 0;
+	int sizes[MAX_SIZES][2], counts[MAX_SIZES];
 	for (int i = 0; i < argc; i++) {
 		if (!strcmp(argv[i], "--runs") && i + 1 < argc) {
 			runs = atoi(argv[++i]);
@@ -185,6 +387,14 @@ int thaw_bench_trace(int argc, char **argv, FILE *out)
 			no_gl = 1;
 		} else if (!strcmp(argv[i], "--no-ref")) {
 			no_ref = 1;
+		} else if (!strcmp(argv[i], "--metaballs") && i + 1 < argc) {
+			if (ncounts == MAX_SIZES || (counts[ncounts] = atoi(argv[++i])) < 0)
+				return usage();
+			ncounts++;
+		} else if (!strcmp(argv[i], "--no-water-bvh")) {
+			no_water_bvh = 1;
+		} else if (!strcmp(argv[i], "--picture") && i + 1 < argc) {
+			picture_dir = argv[++i];
 		} else if (!strcmp(argv[i], "--dump") && i + 1 < argc) {
 			dump = argv[++i];
 		} else if (argv[i][0] != '-' && !scene_path) {
@@ -267,6 +477,16 @@ int thaw_bench_trace(int argc, char **argv, FILE *out)
 	}
 	if (st)
 		goto out;
+	if (picture_dir) {
+		st = picture(picture_dir, scene, &tr[0], &err);
+		goto out;
+	}
+	if (ncounts) {
+		/* --metaballs: the water table only */
+		st = bench_water(out, scene, &b, tr, sizes, nsizes, counts, ncounts, no_water_bvh,
+				 runs, &err);
+		goto out;
+	}
 
 	struct thaw_trace_cpu_stats cs;
 	thaw_trace_cpu_stats(tr[0].cpu, &cs);

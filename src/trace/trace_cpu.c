@@ -298,6 +298,7 @@ struct worker {
 	struct job *job;
 	struct trace_ctx c; /* the job's, with rays of its own */
 	uint64_t rays[THAW_TRACE_RAY_KINDS];
+	uint64_t mb; /* metaball queries */
 	pthread_t thread;
 };
 
@@ -359,6 +360,7 @@ enum thaw_status thaw_trace_cpu_render(struct thaw_trace_cpu *t, const struct th
 	for (int i = 0; i < workers; i++) {
 		wk[i] = (struct worker){.job = &job, .c = c};
 		wk[i].c.rays = wk[i].rays;
+		wk[i].c.mb = &wk[i].mb;
 	}
 	/* the calling thread is worker 0; a thread that cannot start leaves
 	 * its tiles to the others */
@@ -376,6 +378,8 @@ enum thaw_status thaw_trace_cpu_render(struct thaw_trace_cpu *t, const struct th
 	for (int i = 0; i < workers; i++)
 		for (int r = 0; r < THAW_TRACE_RAY_KINDS; r++)
 			s->rays[r] += wk[i].rays[r];
+	for (int i = 0; i < workers; i++)
+		s->metaball_queries += wk[i].mb;
 	s->build_ms = t1 - t0;
 	s->trace_ms = thaw_now_ms() - t1;
 	s->wide_nodes = k.nodes;

@@ -148,6 +148,12 @@ enum thaw_status thaw_trace_gl_create(struct thaw_gl *gl, const struct thaw_scen
 	if (!gl || !scene)
 		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
 				      "trace: a GL context and a scene are required");
+	/* The shader draws water as spheres only; metaballs (thesis 4.2) are
+	 * the host tracers' (docs/trace.md). */
+	if (scene->render.water == THAW_TRACE_WATER_METABALLS)
+		return thaw_error_set(err, THAW_ERR_USAGE, scene->path, 0, 0, "render.water",
+				      "metaballs are drawn by the CPU tracer and the C twin only "
+				      "(--tracer cpu or ref); GL draws water as spheres");
 	t = calloc(1, sizeof(*t));
 	if (!t)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,

@@ -39,7 +39,18 @@ enum thaw_status thaw_trace_host_setup(const struct thaw_scene *scene,
 		.s = f->spheres_host,
 		.snodes = f->sphere_nodes_host,
 		.water = f->sphere_count > 0,
+		.metaballs = scene->render.water == THAW_TRACE_WATER_METABALLS,
+		.mb_brute = f->metaball_no_bvh,
 	};
+	/* Metaballs scale at trace time: the buffer carries r_eq, a ball's
+	 * support is R = sqrt 3 r_eq, and the LBVH's boxes (the spheres')
+	 * grow by (sqrt 3 - 1) max r to hold every support below them. */
+	if (c->metaballs) {
+		float rmax = 0.0f;
+		for (uint32_t i = 0; i < f->sphere_count; i++)
+			rmax = fmaxf(rmax, f->spheres_host[4 * (size_t)i + 3]);
+		c->mb_pad = (THAW_METABALL_R_PER_REQ - 1.0f) * rmax;
+	}
 	return THAW_OK;
 }
 
