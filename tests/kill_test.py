@@ -80,6 +80,24 @@ def main():
             print('kill %d: %d of %d frames, stats whole' % (k, len(pngs), FRAMES))
         # the kills must land at different frames, or they test one moment
         check(len(pngs_seen) >= 2, 'kills landed at %r frames' % sorted(pngs_seen))
+
+        # A folder holding a run's output is refused, by check as by run,
+        # before anything is written; --force replaces it.
+        before = {n: os.path.getmtime(os.path.join(full, n)) for n in os.listdir(full)}
+        for cmd in ('check', 'run'):
+            args = [THAW, cmd] + (['scenes/cube.json', '--set', 'output.dir=' + full]
+                                  if cmd == 'check' else ARGS[1:] + ['-o', full])
+            r = subprocess.run(args, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                               cwd=os.environ.get('THAW_SOURCE_ROOT', '.'))
+            err = r.stderr.decode()
+            check(r.returncode == 2 and len(err.strip().splitlines()) == 1 and
+                  "holds another run's output" in err and full in err and 'output.dir' in err,
+                  '%s into a used folder: exit %d, %r' % (cmd, r.returncode, err))
+        after = {n: os.path.getmtime(os.path.join(full, n)) for n in os.listdir(full)}
+        check(before == after, 'the refused run touched the folder')
+        r = subprocess.run([THAW] + ARGS + ['--frames', '1', '--force', '-o', full])
+        check(r.returncode == 0, '--force replaces it (exit %d)' % r.returncode)
+        check(len(rows_of(full)) == 1, '--force starts the stats afresh')
     if failures:
         print('%d failed' % len(failures), file=sys.stderr)
         sys.exit(1)

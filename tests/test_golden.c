@@ -39,6 +39,8 @@ static int run_traced(struct thaw_scene *s, enum thaw_device dev, enum thaw_trac
 	struct thaw_error err = {0};
 	snprintf(set, sizeof(set), "output.dir=%s", dir);
 	CHECK(thaw_scene_set(s, set, &err) == THAW_OK);
+	/* the build folder keeps the last run's frames: this test replaces them */
+	CHECK(thaw_scene_set(s, "output.overwrite=true", &err) == THAW_OK);
 	struct thaw_run_desc d = {.scene = s, .device = dev, .tracer = tracer, .frames = frames};
 	enum thaw_status st = thaw_run(&d, rep, &err);
 	if (st == THAW_ERR_NO_DEVICE)

@@ -377,7 +377,8 @@ int main(void)
 	snprintf(steps, sizeof(steps), "simulation.steps_per_frame=%d", STEPS);
 	if (!set(s, dir) || !set(s, "render.width=96") || !set(s, "render.height=72") ||
 	    !set(s, res) || !set(s, steps) || !set(s, "water.enabled=false") ||
-	    !set(s, "output.stats=false") || !set(s, "camera.position=[0.02, 0.03, 0.085]"))
+	    !set(s, "output.stats=false") || !set(s, "output.overwrite=true") ||
+	    !set(s, "camera.position=[0.02, 0.03, 0.085]"))
 		return thaw_test_done();
 	CHECK(s->render.width == W && s->render.height == HT && s->light_count == 1);
 

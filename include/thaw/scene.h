@@ -128,6 +128,7 @@ struct thaw_scene_output {
 	char prefix[128]; /* frame file name prefix: <dir>/<prefix>0000.png */
 	int write_png;
 	int write_stats; /* <dir>/stats.jsonl */
+	int overwrite;	 /* replace another run's frames and stats in dir (--force) */
 };
 
 struct thaw_scene {

@@ -2,7 +2,7 @@
  * thaw — command line.
  *
  *   thaw run [SCENE] [-o DIR] [--frames N] [--set key=value]... [--device auto|cl|ref]
- *            [--tracer auto|gl|cpu|ref] [-q|-v]
+ *            [--tracer auto|gl|cpu|ref] [--force] [-q|-v]
  *   thaw check SCENE [--set key=value]...   (refuses what run refuses, writes nothing)
  *   thaw bench thermal|water|trace [options]
  *   thaw --help | --version
@@ -48,6 +48,8 @@ static const char usage[] =
 	"  -t, --tracer auto|gl|cpu|ref  the fastest here (default: GL on a GPU driver, else\n"
 	"                         cpu); the GL compute shader or fail; the multi-threaded CPU\n"
 	"                         tracer; the single-threaded C twin\n"
+	"  -f, --force            replace another run's frames and stats in DIR\n"
+	"                         (output.overwrite); without it such a folder is refused\n"
 	"  -q, --quiet            print nothing but errors\n"
 	"  -v, --verbose          print devices, sharing path and set-up details\n"
 	"\n"
@@ -100,6 +102,8 @@ int main(int argc, char **argv)
 	if (!is_run && !is_check)
 		return fail_usage("unknown command '%s'", cmd);
 
+	/* one option a line */
+	/* clang-format off */
 	static const struct option longopts[] = {
 		{"output", required_argument, NULL, 'o'},
 		{"frames", required_argument, NULL, 'n'},
@@ -108,18 +112,21 @@ int main(int argc, char **argv)
 		{"tracer", required_argument, NULL, 't'},
 		{"quiet", no_argument, NULL, 'q'},
 		{"verbose", no_argument, NULL, 'v'},
+		{"force", no_argument, NULL, 'f'},
 		{"help", no_argument, NULL, 'h'},
 		{NULL, 0, NULL, 0},
 	};
+	/* clang-format on */
 	const char *sets[256];
 	int nsets = 0;
 	const char *out_dir = NULL, *frames = NULL;
+	int force = 0;
 	struct thaw_run_desc desc = {.device = THAW_DEVICE_AUTO, .tracer = THAW_TRACER_AUTO};
 	enum thaw_log_level level = THAW_LOG_NORMAL;
 	optind = 2;
 	opterr = 0;
 	int c;
-	while ((c = getopt_long(argc, argv, ":o:n:s:d:t:qvh", longopts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, ":o:n:s:d:t:qvfh", longopts, NULL)) != -1) {
 		switch (c) {
 		case 'o':
 			out_dir = optarg;
@@ -162,6 +169,9 @@ int main(int argc, char **argv)
 		case 'v':
 			level = THAW_LOG_VERBOSE;
 			break;
+		case 'f':
+			force = 1;
+			break;
 		case 'h':
 			fputs(usage, stdout);
 			return 0;
@@ -197,6 +207,8 @@ int main(int argc, char **argv)
 		snprintf(buf, sizeof(buf), "simulation.frames=%s", frames);
 		st = thaw_scene_set(scene, buf, &err);
 	}
+	if (!st && force)
+		st = thaw_scene_set(scene, "output.overwrite=true", &err);
 	if (st) {
 		thaw_scene_free(scene);
 		return report(st, &err);

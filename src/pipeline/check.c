@@ -5,6 +5,7 @@
  * would hold against the memory available, the thermal plan, the water
  * settings, the tracer's checks and the output folder.
  */
+#include <dirent.h>
 #include <errno.h>
 #include <math.h>
 #include <stdint.h>
@@ -248,6 +249,28 @@ static enum thaw_status build_ice(struct run *r, struct thaw_run_estimate *e, in
 /* Whether make_dir could make the output folder, without making it: the
  * folder is one, or the nearest part of its path that exists is a folder
  * this process may write into. */
+/* Whether folder dir holds a run's output: stats.jsonl or a frame
+ * (<prefix>NNNN.png); the first found is named in found. */
+static int holds_output(const char *dir, const char *prefix, char found[300])
+{
+	DIR *d = opendir(dir);
+	if (!d)
+		return 0;
+	size_t np = strlen(prefix);
+	int hit = 0;
+	for (struct dirent *e; !hit && (e = readdir(d));) {
+		size_t n = strlen(e->d_name);
+		hit = !strcmp(e->d_name, "stats.jsonl") ||
+		      (n == np + 8 && !strncmp(e->d_name, prefix, np) &&
+		       !strcmp(e->d_name + n - 4, ".png") &&
+		       strspn(e->d_name + np, "0123456789") == 4);
+		if (hit)
+			snprintf(found, 300, "%.299s", e->d_name);
+	}
+	closedir(d);
+	return hit;
+}
+
 static enum thaw_status dir_check(const struct thaw_scene *s, struct thaw_error *err)
 {
 	char path[sizeof(s->output.dir)];
@@ -261,6 +284,12 @@ static enum thaw_status dir_check(const struct thaw_scene *s, struct thaw_error 
 			return thaw_error_set(err, THAW_ERR_IO, s->path, 0, 0, "output.dir",
 					      "cannot write into '%.400s': %s", s->output.dir,
 					      strerror(errno));
+		char found[300];
+		if (!s->output.overwrite && holds_output(path, s->output.prefix, found))
+			return thaw_error_set(err, THAW_ERR_IO, s->path, 0, 0, "output.dir",
+					      "'%.400s' holds another run's output (%s); --force "
+					      "(output.overwrite) replaces it",
+					      s->output.dir, found);
 		return THAW_OK;
 	}
 	int e = errno;

@@ -262,6 +262,9 @@ const struct scene_key scene_keys[] = {
 	 .help = "write a PNG per frame"},
 	{SEC_OUTPUT, "stats", KT_BOOL, "", D(1), NULL, RANGE(0, 1),
 	 AT(thaw_scene_output, write_stats), .help = "append per-frame stats to <dir>/stats.jsonl"},
+	{SEC_OUTPUT, "overwrite", KT_BOOL, "", D(0), NULL, RANGE(0, 1),
+	 AT(thaw_scene_output, overwrite),
+	 .help = "replace another run's frames and stats.jsonl in <dir> (thaw run --force)"},
 };
 
 const int scene_key_count = (int)(sizeof(scene_keys) / sizeof(scene_keys[0]));
