@@ -147,6 +147,20 @@ THAW_KFN float child_hit(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d, thaw_f
 	return FAR;
 }
 
+/* The walks' push (bvh_hit, spheres_hit): node children l and r, whose
+ * boxes the ray enters at tl and tr, go on the stack if nearer than tmax,
+ * the farther first, so the nearer pops first. */
+THAW_KFN void push_children(int *stack, int *sp, int l, int r, float tl, float tr, float tmax)
+{
+	int swap = tr > tl;
+	int far_c = swap ? r : l, near_c = swap ? l : r;
+	float far_t = swap ? tr : tl, near_t = swap ? tl : tr;
+	if (far_t < tmax && *sp < THAW_TRACE_BVH_STACK)
+		stack[(*sp)++] = far_c;
+	if (near_t < tmax && *sp < THAW_TRACE_BVH_STACK)
+		stack[(*sp)++] = near_c;
+}
+
 /* Closest hit (any_hit 0) or first hit found in (0, tmax): walk the LBVH
  * with an explicit stack of node indices, nearer child on top.  Returns t
  * (tmax if none) and the triangle (-1 if none). */
@@ -172,13 +186,7 @@ THAW_KFN float bvh_hit(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d, float tm
 		float tr = child_hit(c, o, d, inv_d, r, &tmax, tri, uv);
 		if (any_hit && *tri >= 0)
 			return tmax;
-		int swap = tr > tl; /* push the farther first, so the nearer pops first */
-		int far_c = swap ? r : l, near_c = swap ? l : r;
-		float far_t = swap ? tr : tl, near_t = swap ? tl : tr;
-		if (far_t < tmax && sp < THAW_TRACE_BVH_STACK)
-			stack[sp++] = far_c;
-		if (near_t < tmax && sp < THAW_TRACE_BVH_STACK)
-			stack[sp++] = near_c;
+		push_children(stack, &sp, l, r, tl, tr, tmax);
 	}
 	return tmax;
 }
@@ -241,13 +249,7 @@ THAW_KFN float spheres_hit(const struct trace_ctx *c, thaw_f3 o, thaw_f3 d, floa
 		float tr = sphere_child_hit(c, o, d, inv_d, r, &tmax, sph);
 		if (any_hit && *sph >= 0)
 			return tmax;
-		int swap = tr > tl;
-		int far_c = swap ? r : l, near_c = swap ? l : r;
-		float far_t = swap ? tr : tl, near_t = swap ? tl : tr;
-		if (far_t < tmax && sp < THAW_TRACE_BVH_STACK)
-			stack[sp++] = far_c;
-		if (near_t < tmax && sp < THAW_TRACE_BVH_STACK)
-			stack[sp++] = near_c;
+		push_children(stack, &sp, l, r, tl, tr, tmax);
 	}
 	return tmax;
 }
