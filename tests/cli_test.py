@@ -183,7 +183,8 @@ def main():
         check(rc == 0, 'default run exits 0: %s' % err)
         check(err.strip() == '', '-q prints nothing: %r' % err)
         names = sorted(os.listdir(outdir)) if os.path.isdir(outdir) else []
-        check(names == ['frame_0000.png', 'frame_0001.png', 'stats.jsonl'], 'outputs: %r' % names)
+        check(names == ['frame_0000.png', 'frame_0001.png', 'state.thaw', 'stats.jsonl'],
+              'outputs: %r' % names)
         if 'stats.jsonl' in names:
             with open(os.path.join(outdir, 'stats.jsonl')) as f:
                 rows = [json.loads(l) for l in f]
@@ -198,6 +199,36 @@ def main():
                 check(r['sph_substeps'] == 960 and 0 < r['sph_time_s'] < 60 and
                       r['sph_ms'] > 0 and r['water_coasted'] >= 0 and 'water' in r['ran'],
                       'water stats of a frame: %r' % r)
+
+        # --resume (tests/resume_test.py has the kills and the bad states):
+        # check takes the folder of this scene's run with its state, as run
+        # does; a state of other settings is refused by both with one line
+        # naming it; a finished run resumed draws nothing.
+        default = os.path.join(SRC, 'src', 'scene', 'default.json')  # the built-in scene
+        small = ['--set', 'render.width=64', '--set', 'render.height=48']
+        other = ['--set', 'render.width=80', '--set', 'render.height=48']
+        resume = ['--set', 'output.dir=' + outdir, '--set', 'output.resume=true']
+        rc, out, _ = run('--help')
+        check('--resume' in out, '--help names --resume')
+        rc, _, err = run('check', default, *resume, *small)
+        check(rc == 0, 'check takes the folder of a run to resume: %d %r' % (rc, err))
+        before = {n: os.path.getmtime(os.path.join(outdir, n)) for n in names}
+        rc, _, err = run('run', '-q', '--resume', '-o', outdir, '--frames', '2', *small,
+                         '--device', 'ref', '--tracer', 'ref')
+        check(rc == 0 and err.strip() == '', 'a finished run resumed: %d %r' % (rc, err))
+        check(sorted(os.listdir(outdir)) == names, 'a finished run resumed keeps its files')
+        check(all(os.path.getmtime(os.path.join(outdir, n)) == t
+                  for n, t in before.items() if n.endswith('.png')),
+              'a finished run resumed draws no frame')
+        state = os.path.join(outdir, 'state.thaw')
+        rc_c, _, err_c = run('check', default, *resume, *other)
+        rc_r, _, err_r = run('run', '-q', '--resume', '-o', outdir, *other, '--device', 'ref',
+                             '--tracer', 'ref')
+        line = one_line_error(err_c, 'check --resume with other settings')
+        check(rc_c == 2 and line.startswith(state + ': '),
+              'check --resume with other settings names the state: %d %r' % (rc_c, line))
+        check(rc_r == rc_c and err_r == err_c,
+              'run --resume with other settings as check: %r, %r' % (err_c, err_r))
 
     # What run refuses, check refuses first, with the same line, and run
     # writes nothing: the four cases of issue 11.

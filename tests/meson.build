@@ -74,6 +74,12 @@ test('cli', python, args: [files('cli_test.py'), thaw_exe.full_path()],
 test('kill', python, args: [files('kill_test.py'), thaw_exe.full_path()],
   depends: thaw_exe, suite: 'unit', env: test_env, timeout: 600,
   workdir: meson.project_build_root())
+# SIGKILL at random moments, then --resume: frames and stats byte for byte
+# the uninterrupted run's, on the C path and on OpenCL; foreign, old and
+# corrupted states refused (issue 15).
+test('resume', python, args: [files('resume_test.py'), thaw_exe.full_path()],
+  depends: thaw_exe, suite: 'unit', env: test_env, timeout: 600,
+  workdir: meson.project_build_root())
 # Every scene key just outside its range, and at both ends of it: check and
 # run refuse alike, and run writes nothing.
 test('scene_limits', python, args: [files('scene_limits_test.py'), thaw_exe.full_path()],

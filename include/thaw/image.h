@@ -9,6 +9,7 @@
 #ifndef THAW_IMAGE_H
 #define THAW_IMAGE_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "thaw/common.h"
@@ -16,6 +17,13 @@
 /** Write an 8-bit RGB image (row 0 at the top, w*h*3 bytes). */
 enum thaw_status thaw_image_write_png(const char *path, int width, int height, const uint8_t *rgb,
 				      struct thaw_error *err);
+
+/** Write size bytes to path the way frames are written: into an unnamed
+ *  file in path's folder (O_TMPFILE), on disk (fsync) before it is named,
+ *  then renamed over path, so path is always the old file or the new one,
+ *  whole.  THAW_ERR_IO when it cannot be created, THAW_ERR_WRITE. */
+enum thaw_status thaw_image_write_file(const char *path, const void *data, size_t size,
+				       struct thaw_error *err);
 
 /** Read a PNG as 8-bit RGB (alpha dropped, palette/grey expanded).  Caller
  *  frees *rgb. */

@@ -61,8 +61,11 @@ struct thaw_run_report {
 	uint32_t particles_initial, particles_final;
 	uint32_t triangles_first, triangles_last;
 	uint32_t water_particles_last;
-	int frames;
-	double setup_ms;		   /* import + voxelize + device set-up */
+	int frames;	 /* the run's last frame + 1 */
+	int first_frame; /* the first frame this call drew: 0, or after --resume the
+			    frames its state follows (the stage times cover the rest) */
+	double setup_ms; /* import + voxelize + device set-up */
+	double state_ms; /* writing state files (output.state_every) */
 	double stage_ms[THAW_STAGE_COUNT]; /* summed over frames */
 	double stage_median_ms[THAW_STAGE_COUNT];
 	char share_path[64]; /* CL -> GL: "khr_gl_sharing", "zero-copy", "copy";
@@ -111,8 +114,10 @@ void thaw_run_estimate_print(const struct thaw_run_estimate *est, FILE *f);
  *  mapping; src/pipeline/settings.c). */
 struct thaw_thermal_params thaw_scene_thermal_params(const struct thaw_scene *s);
 
-/** Run the scene: writes <output.dir>/<prefix>NNNN.png per frame and
- *  stats.jsonl, and fills report (may be NULL) with the per-stage times;
+/** Run the scene: writes <output.dir>/<prefix>NNNN.png per frame,
+ *  stats.jsonl and, every output.state_every frames, state.thaw; with
+ *  output.resume goes on from the state in the folder (docs/reliability.md).
+ *  Fills report (may be NULL) with the per-stage times;
  *  thaw_run_report_print prints them. */
 enum thaw_status thaw_run(const struct thaw_run_desc *desc, struct thaw_run_report *report,
 			  struct thaw_error *err);

@@ -129,6 +129,8 @@ struct thaw_scene_output {
 	int write_png;
 	int write_stats; /* <dir>/stats.jsonl */
 	int overwrite;	 /* replace another run's frames and stats in dir (--force) */
+	int state_every; /* frames between state files (<dir>/state.thaw); 0 = none */
+	int resume;	 /* go on from dir's state file (--resume) */
 };
 
 struct thaw_scene {

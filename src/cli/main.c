@@ -2,7 +2,7 @@
  * thaw — command line.
  *
  *   thaw run [SCENE] [-o DIR] [--frames N] [--set key=value]... [--device auto|cl|ref]
- *            [--tracer auto|gl|cpu|ref] [--force] [-q|-v]
+ *            [--tracer auto|gl|cpu|ref] [--force] [--resume] [-q|-v]
  *   thaw check SCENE [--set key=value]...   (refuses what run refuses, writes nothing)
  *   thaw bench thermal|water|trace [options]
  *   thaw --help | --version
@@ -50,6 +50,9 @@ static const char usage[] =
 	"                         tracer; the single-threaded C twin\n"
 	"  -f, --force            replace another run's frames and stats in DIR\n"
 	"                         (output.overwrite); without it such a folder is refused\n"
+	"  -r, --resume           go on from DIR/state.thaw, written by an earlier run of\n"
+	"                         the same scene (output.resume); the frames and stats after\n"
+	"                         it are the uninterrupted run's\n"
 	"  -q, --quiet            print nothing but errors\n"
 	"  -v, --verbose          print devices, sharing path and set-up details\n"
 	"\n"
@@ -113,6 +116,7 @@ int main(int argc, char **argv)
 		{"quiet", no_argument, NULL, 'q'},
 		{"verbose", no_argument, NULL, 'v'},
 		{"force", no_argument, NULL, 'f'},
+		{"resume", no_argument, NULL, 'r'},
 		{"help", no_argument, NULL, 'h'},
 		{NULL, 0, NULL, 0},
 	};
@@ -120,13 +124,13 @@ int main(int argc, char **argv)
 	const char *sets[256];
 	int nsets = 0;
 	const char *out_dir = NULL, *frames = NULL;
-	int force = 0;
+	int force = 0, resume = 0;
 	struct thaw_run_desc desc = {.device = THAW_DEVICE_AUTO, .tracer = THAW_TRACER_AUTO};
 	enum thaw_log_level level = THAW_LOG_NORMAL;
 	optind = 2;
 	opterr = 0;
 	int c;
-	while ((c = getopt_long(argc, argv, ":o:n:s:d:t:qvfh", longopts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, ":o:n:s:d:t:qvfrh", longopts, NULL)) != -1) {
 		switch (c) {
 		case 'o':
 			out_dir = optarg;
@@ -172,6 +176,9 @@ int main(int argc, char **argv)
 		case 'f':
 			force = 1;
 			break;
+		case 'r':
+			resume = 1;
+			break;
 		case 'h':
 			fputs(usage, stdout);
 			return 0;
@@ -209,6 +216,8 @@ int main(int argc, char **argv)
 	}
 	if (!st && force)
 		st = thaw_scene_set(scene, "output.overwrite=true", &err);
+	if (!st && resume)
+		st = thaw_scene_set(scene, "output.resume=true", &err);
 	if (st) {
 		thaw_scene_free(scene);
 		return report(st, &err);

@@ -83,6 +83,28 @@ static enum thaw_status finish_atomic(FILE *f, const char *tmp, int named, const
 	return THAW_OK;
 }
 
+enum thaw_status thaw_image_write_file(const char *path, const void *data, size_t size,
+				       struct thaw_error *err)
+{
+	char tmp[PATH_MAX];
+	if (!tmp_name(tmp, sizeof(tmp), path))
+		return thaw_error_set(err, THAW_ERR_IO, path, 0, 0, NULL, "path too long");
+	int named;
+	FILE *f = open_temp(path, tmp, &named);
+	if (!f)
+		return thaw_error_set(err, THAW_ERR_IO, path, 0, 0, NULL, "cannot create: %s",
+				      strerror(errno));
+	if (size && fwrite(data, 1, size, f) != size) {
+		int e = errno;
+		fclose(f);
+		if (named)
+			remove(tmp);
+		return thaw_error_set(err, THAW_ERR_WRITE, path, 0, 0, NULL, "write failed: %s",
+				      strerror(e));
+	}
+	return finish_atomic(f, tmp, named, path, err);
+}
+
 /* libpng reports through these instead of printing its own lines. */
 struct png_failure {
 	char message[256];

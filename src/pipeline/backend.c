@@ -381,6 +381,21 @@ static enum thaw_status water_ref(struct run *r, float dt, struct thaw_water_sta
 	return thaw_water_step_ref(r->ice, r->water, dt, ws, err);
 }
 
+/* The device's state into the host arrays (the state file reads them). */
+static enum thaw_status sync_cl(struct run *r, struct thaw_error *err)
+{
+	enum thaw_status st = thaw_thermal_cl_read(r->thermal, r->ice, err);
+	if (!st && r->water_cl)
+		st = thaw_water_cl_read(r->water_cl, r->water, err);
+	return st;
+}
+
+static enum thaw_status sync_ref(struct run *r, struct thaw_error *err)
+{
+	(void)r, (void)err; /* the C twins work on the host arrays */
+	return THAW_OK;
+}
+
 static enum thaw_status render_gl(struct run *r, const struct thaw_trace_frame *fr,
 				  struct thaw_error *err)
 {
@@ -400,8 +415,10 @@ static enum thaw_status render_cpu(struct run *r, const struct thaw_trace_frame 
 }
 
 /* One table per device; a new backend (another GPU API) is one more. */
-static const struct run_physics physics_cl = {"OpenCL", thermal_cl, water_cl, frame_geometry_cl};
-static const struct run_physics physics_ref = {"C", thermal_ref, water_ref, frame_geometry_ref};
+static const struct run_physics physics_cl = {"OpenCL", thermal_cl, water_cl, frame_geometry_cl,
+					      sync_cl};
+static const struct run_physics physics_ref = {"C", thermal_ref, water_ref, frame_geometry_ref,
+					       sync_ref};
 static const struct run_tracer tracer_gl = {"GL", render_gl};
 static const struct run_tracer tracer_ref = {"C", render_ref};
 static const struct run_tracer tracer_cpu = {"CPU", render_cpu};

@@ -246,11 +246,8 @@ static enum thaw_status build_ice(struct run *r, struct thaw_run_estimate *e, in
 	return THAW_OK;
 }
 
-/* Whether make_dir could make the output folder, without making it: the
- * folder is one, or the nearest part of its path that exists is a folder
- * this process may write into. */
-/* Whether folder dir holds a run's output: stats.jsonl or a frame
- * (<prefix>NNNN.png); the first found is named in found. */
+/* Whether folder dir holds a run's output: stats.jsonl, state.thaw or a
+ * frame (<prefix>NNNN.png); the first found is named in found. */
 static int holds_output(const char *dir, const char *prefix, char found[300])
 {
 	DIR *d = opendir(dir);
@@ -260,7 +257,7 @@ static int holds_output(const char *dir, const char *prefix, char found[300])
 	int hit = 0;
 	for (struct dirent *e; !hit && (e = readdir(d));) {
 		size_t n = strlen(e->d_name);
-		hit = !strcmp(e->d_name, "stats.jsonl") ||
+		hit = !strcmp(e->d_name, "stats.jsonl") || !strcmp(e->d_name, THAW_STATE_FILE) ||
 		      (n == np + 8 && !strncmp(e->d_name, prefix, np) &&
 		       !strcmp(e->d_name + n - 4, ".png") &&
 		       strspn(e->d_name + np, "0123456789") == 4);
@@ -271,7 +268,12 @@ static int holds_output(const char *dir, const char *prefix, char found[300])
 	return hit;
 }
 
-static enum thaw_status dir_check(const struct thaw_scene *s, struct thaw_error *err)
+/* Whether make_dir could make the output folder, without making it: the
+ * folder is one, or the nearest part of its path that exists is a folder
+ * this process may write into.  One that holds another run's output only
+ * with --force, or with --resume when it holds the state of this scene's
+ * run (resuming: run_state_load has read and checked it). */
+static enum thaw_status dir_check(const struct thaw_scene *s, int resuming, struct thaw_error *err)
 {
 	char path[sizeof(s->output.dir)];
 	struct stat sb;
@@ -285,11 +287,14 @@ static enum thaw_status dir_check(const struct thaw_scene *s, struct thaw_error 
 					      "cannot write into '%.400s': %s", s->output.dir,
 					      strerror(errno));
 		char found[300];
-		if (!s->output.overwrite && holds_output(path, s->output.prefix, found))
+		if (!s->output.overwrite && !resuming &&
+		    holds_output(path, s->output.prefix, found))
 			return thaw_error_set(err, THAW_ERR_IO, s->path, 0, 0, "output.dir",
-					      "'%.400s' holds another run's output (%s); --force "
+					      "'%.400s' holds another run's output (%s)%s; --force "
 					      "(output.overwrite) replaces it",
-					      s->output.dir, found);
+					      s->output.dir, found,
+					      s->output.resume ? " and no state to resume from"
+							       : "");
 		return THAW_OK;
 	}
 	int e = errno;
@@ -352,7 +357,8 @@ enum thaw_status run_prepare(struct run *r, struct thaw_run_estimate *e, struct 
 			bytes + (uint64_t)got.capacity * 4 * sizeof(float) +
 			(uint64_t)thaw_bvh_node_count(got.capacity) * sizeof(struct thaw_bvh_node);
 	}
-	if ((st = thaw_trace_scene_check(s, err)) || (st = dir_check(s, err)))
+	if ((st = thaw_trace_scene_check(s, err)) || (st = run_state_load(r, err)) ||
+	    (st = dir_check(s, r->state != NULL, err)))
 		return st;
 	e->total_bytes = e->lattice_bytes + e->image_bytes + e->water_bytes;
 	return fits(s, e, e->lattice_bytes, e->water_bytes, fine, err);

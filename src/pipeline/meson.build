@@ -1,4 +1,4 @@
-thaw_pipeline_lib = static_library('thaw_pipeline', ['run.c', 'settings.c', 'check.c', 'backend.c', 'share.c', 'stats.c'],
+thaw_pipeline_lib = static_library('thaw_pipeline', ['run.c', 'settings.c', 'check.c', 'backend.c', 'share.c', 'stats.c', 'state.c'],
   include_directories: thaw_inc,
   dependencies: [thaw_scene_dep, thaw_import_dep, thaw_voxel_dep, thaw_thermal_dep, thaw_water_dep,
                  thaw_surface_dep, thaw_bvh_dep, thaw_image_dep, thaw_trace_dep, json_dep])

@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "run_priv.h"
 #include "stats.h"
@@ -64,6 +65,8 @@ void run_release(struct run *r)
 	thaw_gl_destroy(r->gl);
 	thaw_water_free(r->water);
 	thaw_ice_free(r->ice);
+	thaw_state_free(r->state);
+	free(r->state_out.data);
 }
 
 static enum thaw_status make_dir(const struct thaw_scene *s, struct thaw_error *err)
@@ -88,10 +91,10 @@ static enum thaw_status make_dir(const struct thaw_scene *s, struct thaw_error *
 	return THAW_OK;
 }
 
-static void progress(int frame, int frames, double start_ms)
+static void progress(int frame, int first, int frames, double start_ms)
 {
 	double el = (thaw_now_ms() - start_ms) / 1000.0;
-	double eta = frame > 0 ? el / frame * (frames - frame) : 0.0;
+	double eta = frame > first ? el / (frame - first) * (frames - frame) : 0.0;
 	fprintf(stderr, "\rthaw: frame %d/%d  elapsed %.1f s  ETA %.1f s   ", frame, frames, el,
 		eta);
 	if (frame == frames)
@@ -130,7 +133,10 @@ static enum thaw_status open_run(struct run *r, const struct thaw_run_desc *desc
 	thaw_log_verbose("memory: about %.1f MiB (lattice %.1f, image %.1f, water %.1f)",
 			 MIB(est.total_bytes), MIB(est.lattice_bytes), MIB(est.image_bytes),
 			 MIB(est.water_bytes));
-	if ((s->water.enabled && (st = run_open_water(r, err))) || (st = make_dir(s, err)) ||
+	/* A resumed state goes into the host arrays before the backends
+	 * upload them; the water stage is made from the scene's ice first. */
+	if ((s->water.enabled && (st = run_open_water(r, err))) ||
+	    (r->state && (st = run_state_apply(r, err))) || (st = make_dir(s, err)) ||
 	    (st = run_open_backends(r, desc->device, desc->tracer, rep, err)))
 		return st;
 	rep->particles_initial = r->ice->count;
@@ -140,19 +146,12 @@ static enum thaw_status open_run(struct run *r, const struct thaw_run_desc *desc
 	return THAW_OK;
 }
 
-/* The simulation's state between frames. */
-struct sim {
-	struct thaw_thermal_params tp;
-	struct thaw_thermal_totals totals;
-	struct thaw_water_stats ws;	  /* the last water call's */
-	struct thaw_water_stats frame_ws; /* summed over the frame's calls */
-};
-
 /* The steps_per_frame time steps before a frame.  The water stage follows
  * each thermal step (thesis 3: every time step runs heat, phase change,
  * virtual water and particle motion), so virtual water runs down the ice a
  * cell per step and drips as it arrives, not a cell per frame. */
-static enum thaw_status simulate(struct run *r, struct sim *m, double *ms, struct thaw_error *err)
+static enum thaw_status simulate(struct run *r, struct run_sim *m, double *ms,
+				 struct thaw_error *err)
 {
 	const struct thaw_scene *s = r->scene;
 	m->frame_ws = (struct thaw_water_stats){.particles = m->ws.particles};
@@ -186,7 +185,7 @@ static enum thaw_status simulate(struct run *r, struct sim *m, double *ms, struc
 }
 
 /* Frame f drawn and written: geometry, trace, PNG, the report, stats. */
-static enum thaw_status draw(struct run *r, const struct sim *m, int f, double *ms,
+static enum thaw_status draw(struct run *r, const struct run_sim *m, int f, double *ms,
 			     struct thaw_stats *stats, struct thaw_run_report *rep,
 			     struct thaw_error *err)
 {
@@ -236,11 +235,12 @@ static enum thaw_status draw(struct run *r, const struct sim *m, int f, double *
 	return thaw_stats_write(stats, &sf, err);
 }
 
-/* Each stage's total and median over the frames run. */
+/* Each stage's total and median over the frames this call drew. */
 static enum thaw_status stage_times(struct thaw_run_report *rep, const double *per_frame,
 				    struct thaw_error *err)
 {
-	int n = rep->frames;
+	int n = rep->frames - rep->first_frame;
+	per_frame += (size_t)rep->first_frame * THAW_STAGE_COUNT;
 	double *col = malloc(((size_t)n + 1) * sizeof(double));
 	if (!col)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
@@ -278,22 +278,62 @@ enum thaw_status thaw_run(const struct thaw_run_desc *desc, struct thaw_run_repo
 		st = thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
 		goto out;
 	}
-	if (s->output.write_stats && (st = thaw_stats_open(&stats, s->output.dir, err)))
+	if (r.state && (int64_t)r.state->frames > frames) {
+		st = thaw_error_set(err, THAW_ERR_RANGE, s->path, 0, 0, "simulation.frames",
+				    "the state follows %u frames: a resume needs at least as many, "
+				    "not %d",
+				    r.state->frames, frames);
 		goto out;
+	}
+	if (s->output.resume && !r.state)
+		thaw_log_info("no %s in '%s' to resume from: starting at frame 0", THAW_STATE_FILE,
+			      s->output.dir);
+	/* Frame 0 shows the initial state; each later one follows
+	 * steps_per_frame time steps.  A resume goes on from its state, with
+	 * the stats cut back to it.  A fresh run writes its initial state
+	 * before anything else (replacing another run's whole), so a folder
+	 * with output always holds a state to go on from. */
+	struct run_sim m = {.tp = thaw_scene_thermal_params(s)};
+	int every = s->output.state_every;
+	char state_path[1200];
+	snprintf(state_path, sizeof(state_path), "%s/%s", s->output.dir, THAW_STATE_FILE);
+	if (r.state) {
+		if ((st = run_state_resume(&r, &m, rep, err)) ||
+		    (s->output.write_stats &&
+		     (st = thaw_stats_resume(&stats, s->output.dir, rep->first_frame, err))))
+			goto out;
+		thaw_state_free(r.state); /* all of it is in the stages and m now */
+		r.state = NULL;
+	} else {
+		if (every > 0 && (st = run_state_save(&r, &m, rep, 0, err)))
+			goto out;
+		if (every == 0 && unlink(state_path) != 0 && errno != ENOENT) {
+			st = thaw_error_set(err, THAW_ERR_WRITE, state_path, 0, 0, NULL,
+					    "cannot remove: %s", strerror(errno));
+			goto out;
+		}
+		if (s->output.write_stats && (st = thaw_stats_open(&stats, s->output.dir, err)))
+			goto out;
+	}
 	rep->setup_ms = thaw_now_ms() - t_setup;
 	thaw_log_verbose("set-up: %.1f ms", rep->setup_ms);
-
-	/* Frame 0 shows the initial state; each later one follows
-	 * steps_per_frame time steps. */
-	struct sim m = {.tp = thaw_scene_thermal_params(s)};
+	rep->frames = rep->first_frame;
 	double t_start = thaw_now_ms();
-	for (int f = 0; f < frames; f++) {
+	for (int f = rep->first_frame; f < frames; f++) {
 		double *ms = per_frame + (size_t)f * THAW_STAGE_COUNT;
 		if ((f > 0 && (st = simulate(&r, &m, ms, err))) ||
 		    (st = draw(&r, &m, f, ms, stats, rep, err)))
 			goto out;
+		/* after the frame's PNG and stats line: a state never runs
+		 * ahead of the stats it continues */
+		if (every > 0 && ((f + 1) % every == 0 || f == frames - 1)) {
+			double t0 = thaw_now_ms();
+			if ((st = run_state_save(&r, &m, rep, f + 1, err)))
+				goto out;
+			rep->state_ms += thaw_now_ms() - t0;
+		}
 		if (desc->progress)
-			progress(f + 1, frames, t_start);
+			progress(f + 1, rep->first_frame, frames, t_start);
 	}
 	if ((st = stage_times(rep, per_frame, err)))
 		goto out;
@@ -313,13 +353,19 @@ void thaw_run_report_print(const struct thaw_run_report *r, FILE *f)
 		"voxelization %s, sharing %s\n",
 		r->frames, r->particles_initial, r->particles_final, r->water_particles_last,
 		r->triangles_first, r->triangles_last, r->voxel_method, r->share_path);
+	if (r->first_frame)
+		fprintf(f, "  resumed at frame %d: the times cover the %d frames drawn since\n",
+			r->first_frame, r->frames - r->first_frame);
+	int n = r->frames - r->first_frame;
 	fprintf(f, "  %-8s %12s %12s %12s\n", "stage", "total ms", "ms/frame", "median ms");
 	double total = 0;
 	for (int k = 0; k < THAW_STAGE_COUNT; k++) {
 		fprintf(f, "  %-8s %12.1f %12.2f %12.2f\n", thaw_stage_name(k), r->stage_ms[k],
-			r->frames ? r->stage_ms[k] / r->frames : 0.0, r->stage_median_ms[k]);
+			n > 0 ? r->stage_ms[k] / n : 0.0, r->stage_median_ms[k]);
 		total += r->stage_ms[k];
 	}
-	fprintf(f, "  %-8s %12.1f %12.2f\n", "all", total, r->frames ? total / r->frames : 0.0);
+	fprintf(f, "  %-8s %12.1f %12.2f\n", "all", total, n > 0 ? total / n : 0.0);
 	fprintf(f, "  %-8s %12.1f\n", "set-up", r->setup_ms);
+	if (r->state_ms > 0)
+		fprintf(f, "  %-8s %12.1f\n", "state", r->state_ms);
 }

@@ -12,6 +12,7 @@
 #include "thaw/bvh.h"
 #include "thaw/gl.h"
 #include "thaw/pipeline.h"
+#include "thaw/state.h"
 #include "thaw/surface.h"
 #include "thaw/thermal.h"
 #include "thaw/trace.h"
@@ -32,6 +33,10 @@ struct run_physics {
 				       struct thaw_error *err);
 	enum thaw_status (*geometry)(struct run *r, struct thaw_trace_frame *fr, double *ms,
 				     struct thaw_error *err);
+	/* the stages' state into the host arrays (r->ice, r->water), where
+	 * the state file's writer reads it; the device keeps running on its
+	 * own copy */
+	enum thaw_status (*sync_host)(struct run *r, struct thaw_error *err);
 };
 
 /* What draws a frame into r->rgb. */
@@ -71,6 +76,18 @@ struct run {
 	/* C path + GL tracer: uploaded each frame. */
 	struct thaw_gl_buffer up[4];
 	uint8_t *rgb;
+	/* --resume: the state read by run_prepare (NULL when starting at
+	 * frame 0); the state file's bytes, reused frame to frame. */
+	struct thaw_state *state;
+	struct thaw_state_out state_out;
+};
+
+/* The simulation's state between frames, beside the stages'. */
+struct run_sim {
+	struct thaw_thermal_params tp;
+	struct thaw_thermal_totals totals;
+	struct thaw_water_stats ws;	  /* the last water call's */
+	struct thaw_water_stats frame_ws; /* summed over the frame's calls */
 };
 
 /* settings.c: the scene's values as the stages' settings. */
@@ -85,6 +102,26 @@ enum thaw_status run_prepare(struct run *r, struct thaw_run_estimate *e, struct 
 enum thaw_status run_open_water(struct run *r, struct thaw_error *err);
 enum thaw_status run_open_backends(struct run *r, enum thaw_device device, enum thaw_tracer tracer,
 				   struct thaw_run_report *rep, struct thaw_error *err);
+
+/* state.c: state files and --resume (docs/reliability.md). */
+/* FNV-1a 64 of the scene's resolved settings, less those a resume may
+ * change (output.dir, .overwrite, .resume, .state_every, simulation.frames). */
+uint64_t run_settings_hash(const struct thaw_scene *s);
+/* With output.resume: read and check <dir>/state.thaw into r->state (left
+ * NULL when there is none); before anything is written. */
+enum thaw_status run_state_load(struct run *r, struct thaw_error *err);
+/* r->state into r->ice and r->water, before the backends upload them. */
+enum thaw_status run_state_apply(struct run *r, struct thaw_error *err);
+/* After the backends: the physics the state was written by must run; the
+ * run's own state (m, the report) from r->state; the folder tidied (the
+ * frames drawn after the state, and temporaries, gone). */
+enum thaw_status run_state_resume(struct run *r, struct run_sim *m, struct thaw_run_report *rep,
+				  struct thaw_error *err);
+/* Write <dir>/state.thaw after `frames` frames (0: the initial state),
+ * replacing the last one whole. */
+enum thaw_status run_state_save(struct run *r, const struct run_sim *m,
+				const struct thaw_run_report *rep, int frames,
+				struct thaw_error *err);
 
 /* run.c */
 void run_release(struct run *r);

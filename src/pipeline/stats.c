@@ -38,6 +38,76 @@ enum thaw_status thaw_stats_open(struct thaw_stats **out, const char *dir, struc
 	return THAW_OK;
 }
 
+/* The offset after line `want` of fd (read from its start), or after the
+ * last whole line; *lines gets how many it found. */
+static off_t line_end(int fd, int want, int *lines)
+{
+	char buf[65536];
+	off_t at = 0, end = 0;
+	*lines = 0;
+	while (*lines < want) {
+		ssize_t n = read(fd, buf, sizeof(buf));
+		if (n < 0 && errno == EINTR)
+			continue;
+		if (n <= 0)
+			break;
+		for (ssize_t i = 0; i < n && *lines < want; i++)
+			if (buf[i] == '\n') {
+				++*lines;
+				end = at + i + 1;
+			}
+		at += n;
+	}
+	return end;
+}
+
+int thaw_stats_lines(const char *dir, int want)
+{
+	char path[PATH_MAX];
+	snprintf(path, sizeof(path), "%s/stats.jsonl", dir);
+	int fd = open(path, O_RDONLY | O_CLOEXEC), lines = -1;
+	if (fd >= 0) {
+		line_end(fd, want, &lines);
+		close(fd);
+	}
+	return lines;
+}
+
+enum thaw_status thaw_stats_resume(struct thaw_stats **out, const char *dir, int keep,
+				   struct thaw_error *err)
+{
+	struct thaw_stats *s = calloc(1, sizeof(*s));
+	if (!s)
+		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+	snprintf(s->path, sizeof(s->path), "%s/stats.jsonl", dir);
+	enum thaw_status st = THAW_OK;
+	s->fd = open(s->path, O_RDWR | O_CLOEXEC);
+	if (s->fd < 0) {
+		st = thaw_error_set(err, THAW_ERR_IO, s->path, 0, 0, NULL,
+				    "cannot open to resume: %s", strerror(errno));
+		free(s);
+		return st;
+	}
+	/* The end of line `keep`: the lines after it are frames drawn after
+	 * the state, which the resume draws again. */
+	int lines = 0;
+	s->end = line_end(s->fd, keep, &lines);
+	if (lines < keep)
+		st = thaw_error_set(err, THAW_ERR_IO, s->path, 0, 0, NULL,
+				    "holds %d whole lines, the state needs %d", lines, keep);
+	else if (ftruncate(s->fd, s->end) != 0 || lseek(s->fd, s->end, SEEK_SET) < 0 ||
+		 fsync(s->fd) != 0)
+		st = thaw_error_set(err, THAW_ERR_WRITE, s->path, 0, 0, NULL,
+				    "cannot cut back to frame %d: %s", keep - 1, strerror(errno));
+	if (st) {
+		close(s->fd);
+		free(s);
+		return st;
+	}
+	*out = s;
+	return THAW_OK;
+}
+
 /* The whole line, or the file cut back to its last whole line. */
 static int append_line(struct thaw_stats *s, const char *text, size_t len)
 {

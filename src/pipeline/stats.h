@@ -37,6 +37,14 @@ struct thaw_stats_frame {
 };
 
 enum thaw_status thaw_stats_open(struct thaw_stats **out, const char *dir, struct thaw_error *err);
+/** Whole lines at the start of dir's stats.jsonl, counted up to `want`;
+ *  -1 when it cannot be read.  Reads only. */
+int thaw_stats_lines(const char *dir, int want);
+/** Open dir's stats.jsonl to go on after its first `keep` lines (a resume
+ *  from frame keep - 1): the lines after them are cut off.  THAW_ERR_IO
+ *  naming the file when it holds fewer whole lines. */
+enum thaw_status thaw_stats_resume(struct thaw_stats **out, const char *dir, int keep,
+				   struct thaw_error *err);
 enum thaw_status thaw_stats_write(struct thaw_stats *s, const struct thaw_stats_frame *f,
 				  struct thaw_error *err);
 /** Close; frees s. */

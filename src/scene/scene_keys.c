@@ -265,6 +265,13 @@ const struct scene_key scene_keys[] = {
 	{SEC_OUTPUT, "overwrite", KT_BOOL, "", D(0), NULL, RANGE(0, 1),
 	 AT(thaw_scene_output, overwrite),
 	 .help = "replace another run's frames and stats.jsonl in <dir> (thaw run --force)"},
+	{SEC_OUTPUT, "state_every", KT_INT, "frames", D(1), NULL, RANGE(0, 1e6),
+	 AT(thaw_scene_output, state_every),
+	 .help = "write <dir>/state.thaw at the start, every this many frames and after the last; "
+		 "0: never"},
+	{SEC_OUTPUT, "resume", KT_BOOL, "", D(0), NULL, RANGE(0, 1), AT(thaw_scene_output, resume),
+	 .help = "go on from <dir>/state.thaw, written by a run of this scene (thaw run "
+		 "--resume)"},
 };
 
 const int scene_key_count = (int)(sizeof(scene_keys) / sizeof(scene_keys[0]));

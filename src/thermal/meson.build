@@ -8,7 +8,7 @@ thermal_cl_src = custom_target('thermal_cl_src',
             '-I', meson.project_source_root() / 'cl', '@INPUT@', '@OUTPUT@'])
 thaw_thermal_lib = static_library('thaw_thermal',
   ['thermal.c', 'thermal_stencil.c', 'thermal_photon.c', 'thermal_ref.c', 'thermal_cl.c',
-   'thermal_cl_step.c', thermal_cl_src],
+   'thermal_cl_step.c', 'thermal_state.c', thermal_cl_src],
   include_directories: thaw_inc, dependencies: [thaw_common_dep, thaw_clctx_dep, thaw_voxel_dep, m_dep])
 thaw_thermal_dep = declare_dependency(link_with: thaw_thermal_lib, include_directories: thaw_inc,
   dependencies: [thaw_common_dep, thaw_clctx_dep, thaw_voxel_dep, m_dep])

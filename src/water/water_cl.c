@@ -487,9 +487,15 @@ enum thaw_status thaw_water_cl_read(struct thaw_water_cl *wc, struct thaw_water 
 		size_t size;
 		void *host;
 	} r[] = {
-		{wc->pos[wc->pi], n * 12, w->pos}, {wc->vel[wc->pi], n * 12, w->vel},
-		{wc->pvq[wc->qi], n * 4, w->vq},   {wc->ptag[wc->qi], n * 4, w->work->tag},
-		{wc->ice_vq, ni * 4, w->ice_vq},   {wc->ice_carry, ni * 4, w->ice_carry},
+		{wc->pos[wc->pi], n * 12, w->pos},
+		{wc->vel[wc->pi], n * 12, w->vel},
+		{wc->pvq[wc->qi], n * 4, w->vq},
+		{wc->ptag[wc->qi], n * 4, w->work->tag},
+		{wc->ice_vq, ni * 4, w->ice_vq},
+		{wc->ice_carry, ni * 4, w->ice_carry},
+		/* the next call's births look up free spots in the last sort's
+		 * grid: a resumed run needs it (src/water/water_state.c) */
+		{wc->cell_start, (size_t)water_grid_slots(&wc->base) * 4, w->work->cell_start},
 	};
 	size_t nr = sizeof(r) / sizeof(r[0]);
 	for (size_t i = 0; i < nr; i++) {
