@@ -152,6 +152,15 @@ static const double h_thaw[] = {0.932, 0.876, 0.827, 0.777, 0.711, 0.656, 0.599,
 #define TABLE_MEAN  0.097
 #define FIG_MEAN    0.078
 #define H_WORST	    0.021
+/*
+ * DFSPH's run (argument "dfsph"): held to interFoam's 4 % at every point,
+ * and its summary to +-0.5 % of the measured: worst 3.9 % (the front
+ * trails at T 5.7-9.2, where WCSPH's trails by 3 %), mean -0.6 %, in 1856
+ * steps of 7.1 Jacobi iterations against WCSPH's 8335 substeps
+ * (docs/water.md, DFSPH).
+ */
+#define DFSPH_PEER_WORST 0.039
+#define DFSPH_PEER_MEAN	 (-0.006)
 
 /*
  * The surge front (axis 0) and the residual column's height (axis 1, of
@@ -183,11 +192,13 @@ static double farthest(const struct thaw_water *w, int axis, float x_below)
 	return top[LAYERS - 1] + 0.5 * w->dx;
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
 	struct thaw_error err = {0};
 	double dx = A / ACROSS, g = THAW_GRAVITY;
+	int dfsph = fixture_solver(argc, argv) == THAW_WATER_DFSPH;
 	struct thaw_water_params p = {
+		.solver = fixture_solver(argc, argv),
 		.particle_volume = (float)(dx * dx * dx),
 		.flags = THAW_WATER_NO_TENSION,
 		/* 16 a long: the front reaches Z = 14 at the last point of Fig. 3 */
@@ -210,6 +221,8 @@ int main(void)
 	double worst = 0.0, mean = 0.0, fig = 0.0, peer = 0.0, peer_mean = 0.0;
 	double h_worst = 0.0, h_layer = 0.0;
 	int k = 0, m = 0, h = 0;
+	long steps = 0, iters = 0;
+	double t_wall = thaw_now_ms();
 	while (k < POINTS || m < FIG_POINTS || h < H_POINTS) {
 		/* the next time, as T = t sqrt(2 g / a), of each set */
 		double tk = k < POINTS ? t_data[k] : INFINITY;
@@ -223,6 +236,8 @@ int main(void)
 			float dt = (float)fmin(0.01 / scale, target - t);
 			CHECK_OK(thaw_water_step_ref(NULL, w, dt, &st, &err));
 			t += st.sph_time;
+			steps += st.substeps;
+			iters += st.iterations + st.iterations_v;
 		}
 		double z = farthest(w, 0, INFINITY) / A;
 		if (next == tk || next == tm) {
@@ -238,7 +253,8 @@ int main(void)
 			CHECK(fabs(ep) <= PEER_REL);
 			CHECK(fabs(e) <= POINT_REL);
 			double mine = table ? z_thaw[k] : z_thaw_fig[m];
-			CHECK_NEAR(z, mine, Z_REL * mine);
+			if (!dfsph)
+				CHECK_NEAR(z, mine, Z_REL * mine);
 			peer = fmax(peer, fabs(ep));
 			peer_mean += ep / (POINTS + FIG_POINTS);
 			if (table) {
@@ -257,7 +273,9 @@ int main(void)
 			fprintf(stderr, "tau %.2f  H %.3f  Martin & Moyce %.2f  error %+.1f %%\n",
 				t * scale / sqrt(2.0), hh, h_data[h], 100.0 * e);
 			CHECK(fabs(e) <= (collapse ? H_REL : H_LAYER_REL));
-			CHECK_NEAR(hh, h_thaw[h], collapse ? H_THAW_REL * h_thaw[h] : H_THAW_LAYER);
+			if (!dfsph)
+				CHECK_NEAR(hh, h_thaw[h],
+					   collapse ? H_THAW_REL * h_thaw[h] : H_THAW_LAYER);
 			if (collapse)
 				h_worst = fmax(h_worst, fabs(e));
 			else
@@ -272,6 +290,17 @@ int main(void)
 		"(%u particles)\n",
 		100.0 * peer, 100.0 * peer_mean, 100.0 * worst, 100.0 * mean, 100.0 * fig,
 		100.0 * h_worst, 100.0 * h_layer, w->count);
+	fprintf(stderr, "%s: %ld steps, %.1f iterations a step, %.0f ms\n",
+		dfsph ? "DFSPH" : "WCSPH", steps, steps ? (double)iters / (double)steps : 0.0,
+		thaw_now_ms() - t_wall);
+	if (dfsph) {
+		CHECK(peer <= PEER_REL);
+		CHECK_NEAR(peer, DFSPH_PEER_WORST, SUMMARY_TOL);
+		CHECK_NEAR(peer_mean, DFSPH_PEER_MEAN, SUMMARY_TOL);
+		CHECK(w->count == n);
+		thaw_water_free(w);
+		return thaw_test_done();
+	}
 	CHECK(peer_mean >= PEER_MEAN_LO && peer_mean <= PEER_MEAN_HI);
 	CHECK_NEAR(peer, PEER_WORST, SUMMARY_TOL);
 	CHECK_NEAR(peer_mean, PEER_MEAN, SUMMARY_TOL);

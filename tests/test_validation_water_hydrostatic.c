@@ -17,6 +17,7 @@
 #include "testutil.h"
 #include "thaw/water.h"
 
+#include "../src/water/water_fixture.h"
 #include "../src/water/water_priv.h"
 
 #define NX	6
@@ -36,11 +37,22 @@
  */
 #define PRESSURE_WORST_LO 0.0090
 #define PRESSURE_WORST_HI 0.0105
+/*
+ * DFSPH (argument "dfsph", the column starting on the lattice at rest):
+ * the same alternation, +0.80 % and -0.83 ... -0.85 %, worst 0.85 %, held
+ * to [0.78 %, 0.92 %].  Its solves stop at a mean compression of 0.01 %,
+ * so its density is Tait's at ~1 % and its pressure is the constraint's:
+ * the probes' alternation is the lattice's, not the solver's.
+ */
+#define DFSPH_WORST_LO 0.0078
+#define DFSPH_WORST_HI 0.0092
 
-int main(void)
+int main(int argc, char **argv)
 {
 	struct thaw_error err = {0};
+	int dfsph = fixture_solver(argc, argv) == THAW_WATER_DFSPH;
 	struct thaw_water_params p = {
+		.solver = fixture_solver(argc, argv),
 		.particle_volume = (float)(DX * DX * DX),
 		.flags = THAW_WATER_NO_TENSION,
 		.bounds_max = {(float)(NX * DX), (float)(2 * NY * DX), (float)(NX * DX)},
@@ -59,7 +71,8 @@ int main(void)
 	uint32_t n = 0;
 	for (int j = 0; j < NY; j++) {
 		double depth = height - (j + 0.5) * DX;
-		double dy = DX / pow(1.0 + rg * depth / k->eos_b, 1.0 / 7.0);
+		/* DFSPH's water is incompressible: it starts on the lattice */
+		double dy = dfsph ? DX : DX / pow(1.0 + rg * depth / k->eos_b, 1.0 / 7.0);
 		for (int z = 0; z < NX; z++)
 			for (int x = 0; x < NX; x++) {
 				pos[3 * n] = (float)((x + 0.5) * DX);
@@ -73,11 +86,15 @@ int main(void)
 	free(pos);
 
 	double sum[NY] = {0}, t = 0.0;
+	long steps = 0, iters = 0, iters_v = 0;
 	int samples = 0;
 	while (t < SETTLE + AVERAGE) {
 		struct thaw_water_stats st;
 		CHECK_OK(thaw_water_step_ref(NULL, w, 0.002f, &st, &err));
 		t += st.sph_time;
+		steps += st.substeps;
+		iters += st.iterations;
+		iters_v += st.iterations_v;
 		if (t < SETTLE)
 			continue;
 		samples++;
@@ -92,7 +109,7 @@ int main(void)
 					continue;
 				double wt = thaw_water_w(k, r2);
 				sw += wt;
-				sp += wt * thaw_water_eos(k, w->work->density[q]);
+				sp += wt * thaw_water_pressure(w, q);
 			}
 			sum[j] += sw > 0.0 ? sp / sw : 0.0;
 		}
@@ -106,12 +123,16 @@ int main(void)
 		fprintf(stderr, "y %.4f m  p %7.2f Pa  rho g depth %7.2f Pa  error %+.2f %%%s\n",
 			py, pm, pe, 100.0 * e, used ? "" : "  (near the surface, not checked)");
 		if (used) {
-			CHECK(fabs(e) <= PRESSURE_WORST_HI);
+			CHECK(fabs(e) <= (dfsph ? DFSPH_WORST_HI : PRESSURE_WORST_HI));
 			worst = fmax(worst, fabs(e));
 		}
 	}
-	fprintf(stderr, "worst %.2f %% of rho g H over %d samples\n", 100.0 * worst, samples);
-	CHECK(worst >= PRESSURE_WORST_LO);
+	fprintf(stderr,
+		"worst %.2f %% of rho g H over %d samples; %ld steps (%.3g s each), %.2f + %.2f "
+		"iterations a step\n",
+		100.0 * worst, samples, steps, t / (double)steps, (double)iters / (double)steps,
+		(double)iters_v / (double)steps);
+	CHECK(worst >= (dfsph ? DFSPH_WORST_LO : PRESSURE_WORST_LO));
 	thaw_water_free(w);
 	return thaw_test_done();
 }

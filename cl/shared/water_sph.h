@@ -435,20 +435,20 @@ THAW_KFN thaw_f3 thaw_water_image_force(const struct thaw_water_k *k, thaw_i32 n
 }
 
 /*
- * Eq. 3.11/3.13 for particle i, one symplectic Euler substep: pressure
- * (symmetric form; ice and walls mirror p_i), Morris viscosity (towards
- * water and the resting ice), Eq. 3.14 tension, gravity.  Writes the new
- * velocity (capped at v_cap) and position (inside the walls) to the out
- * arrays; the inputs are only read.
+ * Eq. 3.11/3.13 for particle i: the acceleration from pressure (symmetric
+ * form; ice and walls mirror p_i), Morris viscosity (towards water and the
+ * resting ice), Eq. 3.14 tension, the contact repulsion and gravity.  With
+ * prho2 all zero it is the non-pressure part DFSPH integrates
+ * (shared/water_dfsph.h).
  */
-THAW_KFN void thaw_water_force(const struct thaw_water_k *k, thaw_u32 i,
-			       const THAW_GLOBAL float *pos, const THAW_GLOBAL float *vel,
-			       const THAW_GLOBAL thaw_u32 *pvq, const THAW_GLOBAL float *density,
-			       const THAW_GLOBAL float *prho2,
-			       const THAW_GLOBAL thaw_u32 *cell_start,
-			       const THAW_GLOBAL thaw_i32 *cell,
-			       const THAW_GLOBAL thaw_water_u8 *alive, THAW_GLOBAL float *pos_out,
-			       THAW_GLOBAL float *vel_out)
+THAW_KFN thaw_f3 thaw_water_force_acc(const struct thaw_water_k *k, thaw_u32 i,
+				      const THAW_GLOBAL float *pos, const THAW_GLOBAL float *vel,
+				      const THAW_GLOBAL thaw_u32 *pvq,
+				      const THAW_GLOBAL float *density,
+				      const THAW_GLOBAL float *prho2,
+				      const THAW_GLOBAL thaw_u32 *cell_start,
+				      const THAW_GLOBAL thaw_i32 *cell,
+				      const THAW_GLOBAL thaw_water_u8 *alive)
 {
 	thaw_f3 xi = thaw_f3_load(pos, i), vi = thaw_f3_load(vel, i);
 	float rho_i = density[i], pr_i = prho2[i], inv_rho_i = 1.0f / rho_i;
@@ -529,8 +529,16 @@ THAW_KFN void thaw_water_force(const struct thaw_water_k *k, thaw_u32 i,
 		wall[a] -= thaw_water_contact(k->bmax[a] - p, k->wall_r0, k->wall_a, k->wall_damp,
 					      -vn);
 	}
-	acc = thaw_f3_add(acc, thaw_f3_make(wall[0], wall[1] - k->gravity, wall[2]));
+	return thaw_f3_add(acc, thaw_f3_make(wall[0], wall[1] - k->gravity, wall[2]));
+}
 
+/* One symplectic Euler step of k->dt from (xi, vi) under acc: the new
+ * velocity (capped at v_cap) and position (inside the walls) into the out
+ * arrays at i. */
+THAW_KFN void thaw_water_advance(const struct thaw_water_k *k, thaw_u32 i, thaw_f3 xi, thaw_f3 vi,
+				 thaw_f3 acc, THAW_GLOBAL float *pos_out,
+				 THAW_GLOBAL float *vel_out)
+{
 	thaw_f3 v = thaw_f3_add(vi, thaw_f3_scale(acc, k->dt));
 	float v2 = thaw_f3_dot(v, v);
 	if (!(v2 <= k->v_cap * k->v_cap))
@@ -552,6 +560,23 @@ THAW_KFN void thaw_water_force(const struct thaw_water_k *k, thaw_u32 i,
 		v.z = 0.0f;
 	thaw_f3_store(pos_out, i, xc);
 	thaw_f3_store(vel_out, i, v);
+}
+
+/* Eq. 3.11/3.13 for particle i, one symplectic Euler substep of WCSPH:
+ * thaw_water_force_acc, then thaw_water_advance.  The inputs are only
+ * read. */
+THAW_KFN void thaw_water_force(const struct thaw_water_k *k, thaw_u32 i,
+			       const THAW_GLOBAL float *pos, const THAW_GLOBAL float *vel,
+			       const THAW_GLOBAL thaw_u32 *pvq, const THAW_GLOBAL float *density,
+			       const THAW_GLOBAL float *prho2,
+			       const THAW_GLOBAL thaw_u32 *cell_start,
+			       const THAW_GLOBAL thaw_i32 *cell,
+			       const THAW_GLOBAL thaw_water_u8 *alive, THAW_GLOBAL float *pos_out,
+			       THAW_GLOBAL float *vel_out)
+{
+	thaw_f3 acc =
+		thaw_water_force_acc(k, i, pos, vel, pvq, density, prho2, cell_start, cell, alive);
+	thaw_water_advance(k, i, thaw_f3_load(pos, i), thaw_f3_load(vel, i), acc, pos_out, vel_out);
 }
 
 /* Sphere for rendering: centre and the radius of a ball of the particle's

@@ -121,6 +121,7 @@ struct thaw_scene_water {
 	float viscosity;    /* m^2/s, kinematic */
 	int tension;	    /* interfacial tension of Eq. 3.14 on/off */
 	int max_substeps;   /* SPH substeps per frame; beyond: slow motion */
+	int solver;	    /* enum thaw_water_solver */
 };
 
 struct thaw_scene_output {

@@ -266,7 +266,9 @@ struct thaw_water_state {
 	int32_t *ice_vq;      /* ice_count */
 	float *ice_carry;     /* ice_count */
 	uint32_t *cell_start; /* cell_slots */
-			      /* DFSPH, when the solver exists (water_state.c says where). */
+	uint32_t solver;      /* enum thaw_water_solver; with DFSPH: */
+	float dfsph_dt;	      /* its last step, s */
+	float *pi, *pi_v;     /* count each: the warm starts */
 };
 
 extern const char thaw_water_state_layout[];

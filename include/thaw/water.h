@@ -56,6 +56,12 @@
  * artificial viscosity (alpha) still applies. */
 #define THAW_WATER_NO_VISCOSITY 16
 
+/* The pressure solver (struct thaw_water_params.solver; the scene's
+ * water.solver): the thesis's weakly compressible SPH, substeps from the
+ * speed of sound, or DFSPH (Bender & Koschier 2015/2017), steps from the
+ * flow's CFL (docs/water.md, DFSPH). */
+enum thaw_water_solver { THAW_WATER_WCSPH = 0, THAW_WATER_DFSPH = 1 };
+
 /* Defaults of the params below (the scene's water keys take them too). */
 #define THAW_WATER_FLOW_SPEED	0.05f /* m/s */
 #define THAW_WATER_LAUNCH_SPEED 0.1f  /* m/s */
@@ -78,42 +84,51 @@ static inline int thaw_water_substeps_per_call(int per_frame, int calls)
  * THAW_ERR_RANGE.  dx below is particle_volume^(1/3), h the ice voxel.
  */
 struct thaw_water_params {
-	float particle_volume; /* m^3, one water particle, V_d of 3.4.2; 0 = V_d of the
-				  ice (thaw_thermal_melt_volume); required without ice */
-	float support;	       /* SPH support radius R / dx, [1.5, 4]; 0 = 2.4 */
-	float sound_speed;     /* m/s, Tait's c, > 0; 0 = 10 sqrt(2 g H), H the ice top
-				  above the floor, or the domain height without ice
-				  (density varies ~1 %) */
-	float viscosity;       /* m^2/s, physical kinematic, [0, 1]; 0 = 1.79e-6, or none
-				  with THAW_WATER_NO_VISCOSITY */
-	float alpha;	       /* artificial viscosity, adds alpha c R / 20 to it, [0, 1];
-				  0 = 0.04 */
-	float k_water;	       /* Eq. 3.14 water-water, m^2/s^2, >= 0; 0 = sigma /
-				  (1.5 rho0 dx): the pull on a surface particle is
-				  sigma / (rho0 dx^2) */
-	float k_ice;	       /* Eq. 3.14 water-ice, m^2/s^2; 0 = 2 k_water (water
-				  wets ice: adhesion ~ sigma (1 + cos 0)) */
-	float cfl;	       /* (0, 1]; 0 = 0.4 (dt <= cfl (R/2) / (c + v_cap)) */
-	float flow_speed;      /* m/s, how fast virtual water runs over ice, [1e-6, 100];
-				  0 = 0.05: offers 1 - exp(-flow_speed dt / h) per call */
-	float launch_speed;    /* m/s, new particles, [0, 100]; 0 = 0.1 */
-	float rest_speed;      /* m/s below which a particle on ice rests, > 0; 0 = 0.05 */
-	float gravity;	       /* m/s^2 along -y, >= 0; 0 = 9.81 */
-	float bounds_min[3];   /* m, the walls: floor is bounds_min[1].  Both zero =
-				  ice lattice's x/z extent tripled about its centre, */
-	float bounds_max[3];   /* floor at the lowest ice, top at twice the lattice
-				  height above it (required without ice) */
-	uint32_t capacity;     /* water particle slots; 0 = max(4 * ice particles, 4096) */
-	int max_substeps;      /* per call, >= 1; 0 = 1000.  Beyond it a call runs
-				  max_substeps stable substeps: slow motion, reported */
-	int max_coast_rounds;  /* per call, [1, 100000]; 0 = 64.  Rounds (a sort and a
-				  pass each) that spend a capped call's time left on
-				  drops with no neighbour within R; off with
-				  THAW_WATER_NO_COAST */
-	int flags;	       /* THAW_WATER_NO_TENSION, THAW_WATER_NO_TRANSFER,
-				  THAW_WATER_SLIP_FLOOR (default: the floor is no-slip
-				  for the physical viscosity; other walls free-slip),
-				  THAW_WATER_NO_COAST, THAW_WATER_NO_VISCOSITY */
+	float particle_volume;	/* m^3, one water particle, V_d of 3.4.2; 0 = V_d of the
+				   ice (thaw_thermal_melt_volume); required without ice */
+	float support;		/* SPH support radius R / dx, [1.5, 4]; 0 = 2.4 */
+	float sound_speed;	/* m/s, Tait's c, > 0; 0 = 10 sqrt(2 g H), H the ice top
+				   above the floor, or the domain height without ice
+				   (density varies ~1 %) */
+	float viscosity;	/* m^2/s, physical kinematic, [0, 1]; 0 = 1.79e-6, or none
+				   with THAW_WATER_NO_VISCOSITY */
+	float alpha;		/* artificial viscosity, adds alpha c R / 20 to it, [0, 1];
+				   0 = 0.04 */
+	float k_water;		/* Eq. 3.14 water-water, m^2/s^2, >= 0; 0 = sigma /
+				   (1.5 rho0 dx): the pull on a surface particle is
+				   sigma / (rho0 dx^2) */
+	float k_ice;		/* Eq. 3.14 water-ice, m^2/s^2; 0 = 2 k_water (water
+				   wets ice: adhesion ~ sigma (1 + cos 0)) */
+	float cfl;		/* (0, 1]; 0 = 0.4 (dt <= cfl (R/2) / (c + v_cap)) */
+	float flow_speed;	/* m/s, how fast virtual water runs over ice, [1e-6, 100];
+				   0 = 0.05: offers 1 - exp(-flow_speed dt / h) per call */
+	float launch_speed;	/* m/s, new particles, [0, 100]; 0 = 0.1 */
+	float rest_speed;	/* m/s below which a particle on ice rests, > 0; 0 = 0.05 */
+	float gravity;		/* m/s^2 along -y, >= 0; 0 = 9.81 */
+	float bounds_min[3];	/* m, the walls: floor is bounds_min[1].  Both zero =
+				   ice lattice's x/z extent tripled about its centre, */
+	float bounds_max[3];	/* floor at the lowest ice, top at twice the lattice
+				   height above it (required without ice) */
+	uint32_t capacity;	/* water particle slots; 0 = max(4 * ice particles, 4096) */
+	int max_substeps;	/* per call, >= 1; 0 = 1000.  Beyond it a call runs
+				   max_substeps stable substeps: slow motion, reported */
+	int max_coast_rounds;	/* per call, [1, 100000]; 0 = 64.  Rounds (a sort and a
+				   pass each) that spend a capped call's time left on
+				   drops with no neighbour within R; off with
+				   THAW_WATER_NO_COAST */
+	int solver;		/* enum thaw_water_solver; 0 = WCSPH */
+	float density_error;	/* DFSPH: the constant-density solve stops when the mean
+				   compression is below this share of rho0, [1e-6, 0.1];
+				   0 = 1e-3 (0.1 %) */
+	float divergence_error; /* DFSPH: the divergence solve stops when the mean
+				   D rho / Dt is below this share of rho0 per step,
+				   [1e-6, 1]; 0 = 1e-2 (1 %) */
+	int max_iterations;	/* DFSPH: cap of each solve's Jacobi iterations, [1, 10000];
+				   0 = 100 */
+	int flags;		/* THAW_WATER_NO_TENSION, THAW_WATER_NO_TRANSFER,
+				   THAW_WATER_SLIP_FLOOR (default: the floor is no-slip
+				   for the physical viscosity; other walls free-slip),
+				   THAW_WATER_NO_COAST, THAW_WATER_NO_VISCOSITY */
 };
 
 /*
@@ -137,6 +152,7 @@ struct thaw_water {
 	float dt_max;	    /* s: the stable substep */
 	uint32_t calls;
 	uint32_t grid_fit;	      /* particles the neighbour grid's table was last sized for */
+	float dfsph_dt;		      /* s: DFSPH's last step (0 before the first) */
 	struct thaw_water_work *work; /* scratch of the C twin */
 };
 
@@ -156,6 +172,8 @@ struct thaw_water_stats {
 	int coast_rounds;    /* coasting rounds run, each a sort and a coast pass */
 	double coast_ms;     /* wall time: the coasting rounds, their sorts included (in CL
 				it also waits out the substeps enqueued before) */
+	int iterations;	     /* DFSPH: Jacobi iterations of the constant-density solves */
+	int iterations_v;    /* DFSPH: those of the divergence solves (0 with WCSPH) */
 };
 
 /* m^3, for conservation checks; every term summed in double. */
@@ -217,6 +235,14 @@ enum thaw_status thaw_water_budget(const struct thaw_ice *ice, const struct thaw
 /** Spheres for rendering: out gets 4 floats per live particle (centre m,
  *  radius of a ball of its volume m), at most max; returns how many. */
 uint32_t thaw_water_spheres(const struct thaw_water *w, float *out, uint32_t max);
+
+/**
+ * Pressure of particle q (Pa) in the last SPH substep or step of the C
+ * twin: Tait's of its density (WCSPH), or p = pi rho^2 of the last
+ * constant-density solve (DFSPH; the divergence solve's is left out).  Meaningless after coasting,
+ * which reuses the scratch (THAW_WATER_NO_COAST keeps it).
+ */
+float thaw_water_pressure(const struct thaw_water *w, uint32_t q);
 
 /* CL path: the stage's state lives in device buffers between calls. */
 struct thaw_water_cl;

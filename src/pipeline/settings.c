@@ -62,6 +62,7 @@ struct thaw_water_params run_water_params(const struct thaw_scene *s, const stru
 		/* the scene's budget is per frame; the stage runs once a step */
 		.max_substeps = thaw_water_substeps_per_call(s->water.max_substeps,
 							     s->simulation.steps_per_frame),
+		.solver = s->water.solver,
 		.flags = (s->water.tension ? 0 : THAW_WATER_NO_TENSION) |
 			 (s->water.viscosity > 0 ? 0 : THAW_WATER_NO_VISCOSITY),
 	};
@@ -86,7 +87,7 @@ struct thaw_water_params run_water_params(const struct thaw_scene *s, const stru
 void run_water_blame(struct thaw_error *err, const struct thaw_scene *s)
 {
 	static const char *const keys[] = {"flow_speed", "launch_speed", "viscosity",
-					   "max_substeps"};
+					   "max_substeps", "solver"};
 	char key[64] = "water";
 	if (!err)
 		return;

@@ -58,6 +58,11 @@ static const char *const water_looks[] = {
 	[THAW_TRACE_WATER_METABALLS] = "metaballs",
 	[THAW_TRACE_WATER_METABALLS + 1] = NULL,
 };
+static const char *const water_solvers[] = {
+	[THAW_WATER_WCSPH] = "wcsph",
+	[THAW_WATER_DFSPH] = "dfsph",
+	[THAW_WATER_DFSPH + 1] = NULL,
+};
 static const char *const air_areas[] = {
 	[THAW_AIR_AREA_SURFACE] = "surface",
 	[THAW_AIR_AREA_FACES] = "faces",
@@ -252,6 +257,11 @@ const struct scene_key scene_keys[] = {
 	 AT(thaw_scene_water, max_substeps),
 	 .help = "SPH substeps per frame: each step gets max_substeps / steps_per_frame, rounded "
 		 "down, at least 1; beyond, slow motion"},
+	{SEC_WATER, "solver", KT_ENUM, "", D(0), "wcsph", RANGE(0, 0), AT(thaw_scene_water, solver),
+	 .names = water_solvers,
+	 .help = "pressure solver: wcsph (the thesis's Tait equation, substeps from the speed of "
+		 "sound) or dfsph (incompressible, Bender & Koschier; steps from the flow's CFL, "
+		 "each counted against max_substeps)"},
 
 	{SEC_OUTPUT, "dir", KT_STRING, "", D(0), "out", RANGE(0, 0), AT(thaw_scene_output, dir),
 	 .flags = KF_NONEMPTY, .help = "output folder, relative to the current directory"},

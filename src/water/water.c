@@ -157,6 +157,21 @@ static enum thaw_status resolve(const struct water_lattice *lat, struct thaw_wat
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "max_coast_rounds",
 				      "water: max_coast_rounds must be in [1, 100000], got %d",
 				      p->max_coast_rounds);
+	if (p->solver != THAW_WATER_WCSPH && p->solver != THAW_WATER_DFSPH)
+		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "solver",
+				      "water: solver must be %d (WCSPH) or %d (DFSPH), got %d",
+				      THAW_WATER_WCSPH, THAW_WATER_DFSPH, p->solver);
+	/* DFSPH's stopping rules: [BK17]'s 0.1 % mean density error, and a
+	 * mean divergence of 1 % of rho0 per step */
+	if ((rc = knob(&p->density_error, 1e-4f, 1e-6, 0.1, "density_error", err)) ||
+	    (rc = knob(&p->divergence_error, 1e-3f, 1e-6, 1.0, "divergence_error", err)))
+		return rc;
+	if (p->max_iterations == 0)
+		p->max_iterations = 100;
+	if (p->max_iterations < 1 || p->max_iterations > 10000)
+		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "max_iterations",
+				      "water: max_iterations must be in [1, 10000], got %d",
+				      p->max_iterations);
 	if (p->flags & ~(THAW_WATER_NO_TENSION | THAW_WATER_NO_TRANSFER | THAW_WATER_SLIP_FLOOR |
 			 THAW_WATER_NO_COAST | THAW_WATER_NO_VISCOSITY))
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "flags",
@@ -215,6 +230,12 @@ enum thaw_status water_setup(const struct water_lattice *lat, const struct thaw_
 	double a_max = p.gravity + 30.0 * (p.k_water + p.k_ice) / eps;
 	double dt_force = 0.25 * sqrt(hs / fmax(a_max, 1e-9));
 	double dt_max = fmin(dt_cfl, fmin(dt_visc, dt_force));
+	/* DFSPH has no speed of sound: its contact forces take v_cap's
+	 * stiffness, v_cap^2 / (10 r0), and its step is the flow's CFL
+	 * (water_dfsph_dt) below dt_max = the viscous bound and half a
+	 * period of the stiffest contact (below) */
+	int dfsph = p.solver == THAW_WATER_DFSPH;
+	double c_contact = dfsph ? v_cap : c, dt_contact = INFINITY;
 	thaw_log_verbose("water: dt_max %.3g s = min(CFL %.3g (c %.3g, v_cap %.3g m/s), viscous "
 			 "%.3g, force %.3g (a_max %.3g m/s^2))",
 			 dt_max, dt_cfl, c, v_cap, dt_visc, dt_force, a_max);
@@ -289,7 +310,7 @@ enum thaw_status water_setup(const struct water_lattice *lat, const struct thaw_
 			    {&k->ice_r0, &k->ice_a, &k->ice_damp},
 			    {&k->water_r0, &k->water_a, &k->water_damp}};
 	for (int i = 0; i < 3; i++) {
-		double a = c * c / (10.0 * r0s[i]);
+		double a = c_contact * c_contact / (10.0 * r0s[i]);
 		/* Between water particles the contact only has to beat Eq.
 		 * 3.14's pull and one drop's weight; at c^2 / (10 r0) two drops
 		 * shed into one cell in one call part at metres per second (it
@@ -300,6 +321,12 @@ enum thaw_status water_setup(const struct water_lattice *lat, const struct thaw_
 		*dst[i][0] = (float)r0s[i];
 		*dst[i][1] = (float)a;
 		*dst[i][2] = (float)sqrt(2.0 * a / r0s[i]);
+		dt_contact = fmin(dt_contact, 0.5 / sqrt(2.0 * a / r0s[i]));
+	}
+	if (dfsph) {
+		dt_max = fmin(dt_visc, dt_contact);
+		thaw_log_verbose("water: DFSPH dt_hi %.3g s = min(viscous %.3g, contact %.3g)",
+				 dt_max, dt_visc, dt_contact);
 	}
 	k->gravity = p.gravity;
 	k->v_cap = (float)v_cap;
@@ -395,6 +422,16 @@ void thaw_water_free(struct thaw_water *w)
 		free(wk->delta);
 		free(wk->flags);
 		free(wk->claim);
+		float *df[] = {wk->factor, wk->acc, wk->acc_np,	 wk->pi,    wk->pi_v,
+			       wk->src,	   wk->err, wk->partial, wk->gather};
+		for (size_t i = 0; i < sizeof(df) / sizeof(df[0]); i++)
+			free(df[i]);
+		free(wk->nbrs);
+		free(wk->list_n);
+		free(wk->lb);
+		free(wk->lj);
+		free(wk->lme);
+		free(wk->lmh);
 		free(wk);
 	}
 	free(w->pos);
@@ -415,6 +452,8 @@ static uint64_t create_bytes(const struct thaw_water *w, const struct thaw_water
 			    sizeof(*wk->sorted) + sizeof(*wk->density) + sizeof(*wk->prho2);
 	uint64_t per_ice = sizeof(*w->ice_vq) + sizeof(*w->ice_carry) + sizeof(*wk->delta) +
 			   sizeof(*wk->flags);
+	if (w->params.solver == THAW_WATER_DFSPH)
+		per_slot += 20 * sizeof(float) + sizeof(*wk->nbrs) + sizeof(*wk->list_n);
 	return sizeof(*w) + sizeof(*wk) + cap * per_slot + ni * per_ice +
 	       nc * (sizeof(*wk->cell_start) + sizeof(*wk->fill)) +
 	       (uint64_t)water_claim_count(&wk->lat) * sizeof(*wk->claim);
@@ -495,6 +534,26 @@ enum thaw_status thaw_water_create(const struct thaw_ice *ice, const struct thaw
 		rc = thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
 		goto err_w;
 	}
+	if (w->params.solver == THAW_WATER_DFSPH) {
+		wk->factor = calloc(cap, sizeof(float));
+		wk->acc = calloc(3 * cap, sizeof(float));
+		wk->acc_np = calloc(3 * cap, sizeof(float));
+		wk->pi = calloc(cap, sizeof(float));
+		wk->pi_v = calloc(cap, sizeof(float));
+		wk->src = calloc(cap, sizeof(float));
+		wk->err = calloc(cap, sizeof(float));
+		wk->partial = calloc(cap / THAW_WATER_DFSPH_CHUNK + 1, sizeof(float));
+		wk->gather = calloc(cap, sizeof(float));
+		wk->nbrs = calloc(cap, sizeof(uint32_t));
+		wk->list_n = calloc(cap, sizeof(uint32_t));
+		wk->lb = calloc(6 * (size_t)cap, sizeof(float));
+		if (!wk->factor || !wk->acc || !wk->acc_np || !wk->pi || !wk->pi_v || !wk->src ||
+		    !wk->err || !wk->partial || !wk->gather || !wk->nbrs || !wk->list_n ||
+		    !wk->lb || water_dfsph_lists_grow(w, 1024, 64)) {
+			rc = thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+			goto err_w;
+		}
+	}
 	*out = w;
 	return THAW_OK;
 
@@ -561,4 +620,30 @@ uint32_t thaw_water_spheres(const struct thaw_water *w, float *out, uint32_t max
 	for (uint32_t p = 0; p < n; p++)
 		thaw_water_sphere(&w->work->base, p, w->pos, w->vq, out);
 	return n;
+}
+
+int water_dfsph_lists_grow(struct thaw_water *w, uint32_t slots, uint32_t stride)
+{
+	struct thaw_water_work *wk = w->work;
+	size_t entries = (size_t)slots * stride;
+	free(wk->lj), free(wk->lme), free(wk->lmh);
+	wk->lj = malloc(entries * sizeof(uint32_t));
+	wk->lme = malloc(3 * entries * sizeof(float));
+	wk->lmh = malloc(3 * entries * sizeof(float));
+	int ok = wk->lj && wk->lme && wk->lmh;
+	wk->stride = ok ? stride : 0;
+	wk->list_slots = ok ? slots : 0;
+	thaw_log_verbose("water: DFSPH neighbour lists for %u particles, %u entries each (%.3g MB)",
+			 slots, stride, (double)entries * 28.0 / 1e6);
+	return !ok;
+}
+
+float thaw_water_pressure(const struct thaw_water *w, uint32_t q)
+{
+	const struct thaw_water_work *wk = w->work;
+	float rho = wk->density[q];
+	float dt = w->dfsph_dt;
+	if (w->params.solver == THAW_WATER_DFSPH) /* pi kept as pi dt^2 */
+		return dt > 0.0f ? wk->pi[q] / (dt * dt) * rho * rho : 0.0f;
+	return thaw_water_eos(&wk->base, rho);
 }

@@ -186,6 +186,11 @@ enum thaw_status thaw_water_cl_create(struct thaw_cl *cl, const struct thaw_ice 
 		return thaw_error_set(
 			err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
 			"water: need a CL context, a state and, with ice, its buffers");
+	/* DFSPH runs on the C twin only so far (docs/water.md, DFSPH) */
+	if (w->params.solver == THAW_WATER_DFSPH)
+		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "solver",
+				      "water: solver dfsph has no OpenCL path yet; run the "
+				      "physics on the C twins (--device ref)");
 	struct thaw_water_cl *wc = calloc(1, sizeof(*wc));
 	if (!wc)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
@@ -463,7 +468,7 @@ static enum thaw_status cl_settle(void *be, const struct thaw_water_k *k, uint32
 	return THAW_OK;
 }
 
-static const struct water_ops cl_ops = {cl_virtual, cl_sph, cl_coast, cl_settle, 0};
+static const struct water_ops cl_ops = {cl_virtual, cl_sph, cl_coast, cl_settle, NULL, 0};
 
 enum thaw_status thaw_water_cl_step(struct thaw_water_cl *wc, float dt,
 				    struct thaw_water_stats *stats, struct thaw_error *err)

@@ -22,6 +22,13 @@ static inline double fixture_uniform(unsigned *state)
 	return (*state >> 8 & 0xffffff) / 16777216.0;
 }
 
+/* The solver a validation test runs: DFSPH when its first argument is
+ * "dfsph" (the dfsph twin of each test in src/water/meson.build). */
+static inline int fixture_solver(int argc, char **argv)
+{
+	return argc > 1 && !strcmp(argv[1], "dfsph") ? THAW_WATER_DFSPH : THAW_WATER_WCSPH;
+}
+
 /* Every quantum the state holds: virtual water on the ice and particles. */
 static inline int64_t fixture_quanta(const struct thaw_water *w)
 {

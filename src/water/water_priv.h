@@ -9,6 +9,7 @@
 #include "thaw/water.h"
 
 #include "shared/water_coast.h"
+#include "shared/water_dfsph.h"
 #include "shared/water_sph.h"
 #include "shared/water_virtual.h"
 
@@ -33,6 +34,17 @@ struct thaw_water_work {
 	uint8_t *flags;
 	uint32_t *claim; /* birth spots (thaw_water_birth_slot) */
 	uint32_t claim_n;
+	/* DFSPH only (NULL with WCSPH): the alpha factor, neighbour counts,
+	 * accelerations (pressure, non-pressure), the two solves' pi (between
+	 * steps: pi dt^2 and pi_v dt, the warm start, in the last sort's
+	 * order), the sources, the errors and their partial sums. */
+	float *factor, *acc, *acc_np, *pi, *pi_v, *src, *err, *partial, *gather;
+	uint32_t *nbrs;
+	/* DFSPH's neighbour lists (thaw_water_dfsph_density): stride entries
+	 * a slot, list_n of them used; j, me, mh per entry; B, B + S_b per
+	 * slot */
+	uint32_t stride, list_slots, *list_n, *lj;
+	float *lme, *lmh, *lb;
 	struct water_lattice lat;
 	struct thaw_water_k base; /* everything but the per-call fields */
 };
@@ -71,11 +83,10 @@ uint32_t water_grid_slots(const struct thaw_water_k *base);
 /* Slots of the claim array for a lattice (1 without ice). */
 uint32_t water_claim_count(const struct water_lattice *lat);
 
-/* Seconds of the call a drop may coast: dt less the SPH time when the
- * substeps were capped, else 0 (n substeps of dt/n cover dt); 0 with
+/* Seconds of the call a drop may coast: dt less the SPH time `sph` when
+ * the substeps were capped, else 0 (n substeps of dt/n cover dt); 0 with
  * THAW_WATER_NO_COAST. */
-float water_coast_time(const struct thaw_water *w, const struct thaw_water_k *k, float dt,
-		       int substeps);
+float water_coast_time(const struct thaw_water *w, double sph, float dt);
 
 /* Coasting rounds a call may run: max_coast_rounds, but no more than the
  * call's SPH substeps (at least 1).  A round is a sort and a light pass,
@@ -99,6 +110,18 @@ struct water_timing {
  *   settle         after the substeps and coasting: *live, the slots left
  *                  once the gone are dropped (the path's last sort's count)
  */
+/* What a call's DFSPH steps did: dt_prev in (the last step, 0 = none
+ * yet) and out; steps, the time they covered, the Jacobi iterations. */
+struct water_dfsph_run {
+	float dt_prev;
+	int steps, iterations, iterations_v;
+	double time;
+};
+
+/* DFSPH's step for a call: CFL on the measured speed, within [the
+ * call's time left / max_steps, dt_hi = w->dt_max] (water_dfsph_dt). */
+float water_dfsph_dt(const struct thaw_water *w, float v2max, double left, int steps_left);
+
 struct water_ops {
 	enum thaw_status (*virtual_water)(void *be, const struct thaw_water_k *k, uint32_t *counter,
 					  struct thaw_error *err);
@@ -109,6 +132,10 @@ struct water_ops {
 				  struct thaw_error *err);
 	enum thaw_status (*settle)(void *be, const struct thaw_water_k *k, uint32_t slots,
 				   int substeps, uint32_t *live, struct thaw_error *err);
+	/* DFSPH in place of sph: steps of the flow's CFL until dt is covered
+	 * or max_steps (then coasting, as for capped substeps) */
+	enum thaw_status (*dfsph)(void *be, const struct thaw_water_k *k, float dt, int max_steps,
+				  struct water_dfsph_run *run, struct thaw_error *err);
 	int timed; /* sph keeps per-part times (the C twin: they cost nothing) */
 };
 
@@ -122,6 +149,21 @@ enum thaw_status water_step(const struct water_ops *ops, void *be, struct thaw_w
  * water), timing each part into t (may be NULL). */
 void water_ref_sph(struct thaw_water *w, const struct thaw_ice *ice, const struct thaw_water_k *k,
 		   int substeps, struct water_timing *t);
+
+/* C twin: one counting sort of w's particles into grid order (water_keys
+ * .. water_reorder); wk->sorted keeps the permutation. */
+void water_ref_sort(struct thaw_water *w, const struct thaw_water_k *k);
+
+/* C twin: a call's DFSPH steps (water_dfsph.c); THAW_ERR_NOMEM when the
+ * neighbour lists outgrow memory. */
+enum thaw_status water_ref_dfsph(struct thaw_water *w, const struct thaw_ice *ice,
+				 const struct thaw_water_k *k, float dt, int max_steps,
+				 struct water_dfsph_run *run, struct thaw_error *err);
+
+/* DFSPH's neighbour lists for slots particles of stride entries each
+ * (the old ones are dropped: the next pass refills them); nonzero when
+ * out of memory. */
+int water_dfsph_lists_grow(struct thaw_water *w, uint32_t slots, uint32_t stride);
 
 /* CL path: the same, with a clFinish after each part when t is given. */
 enum thaw_status water_cl_sph(struct thaw_water_cl *wc, const struct thaw_water_k *k, int substeps,

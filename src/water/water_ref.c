@@ -83,7 +83,7 @@ static void virtual_water(struct thaw_water *w, struct thaw_ice *ice, const stru
 
 /* One counting sort of the particles into grid-cell order (gone ones
  * dropped), as water_keys .. water_reorder do it. */
-static void sort_particles(struct thaw_water *w, const struct thaw_water_k *k)
+void water_ref_sort(struct thaw_water *w, const struct thaw_water_k *k)
 {
 	struct thaw_water_work *wk = w->work;
 	uint32_t n = w->count, nc = k->nbuckets;
@@ -131,7 +131,7 @@ void water_ref_sph(struct thaw_water *w, const struct thaw_ice *ice, const struc
 	const uint8_t *alive = ice && ice->count ? ice->alive : no_alive;
 	for (int s = 0; s < substeps; s++) {
 		double t0 = thaw_now_ms();
-		sort_particles(w, k);
+		water_ref_sort(w, k);
 		double t1 = thaw_now_ms();
 		for (uint32_t i = 0; i < w->count; i++)
 			thaw_water_density(k, i, w->pos, w->vq, wk->cell_start, cell, alive,
@@ -165,7 +165,7 @@ static void coast(struct thaw_water *w, const struct thaw_ice *ice, const struct
 	uint32_t counter[2] = {0, 0}, moves = 0;
 	int rounds = 0;
 	while (rounds < max_rounds) {
-		sort_particles(w, k);
+		water_ref_sort(w, k);
 		rounds++;
 		for (uint32_t i = 0; i < w->count; i++)
 			clock2[i] = thaw_water_coast(k, i, clock[wk->sorted[i]], w->pos, w->vel,
@@ -225,7 +225,14 @@ static enum thaw_status ref_settle(void *be, const struct thaw_water_k *k, uint3
 	return THAW_OK;
 }
 
-static const struct water_ops ref_ops = {ref_virtual, ref_sph, ref_coast, ref_settle, 1};
+static enum thaw_status ref_dfsph(void *be, const struct thaw_water_k *k, float dt, int max_steps,
+				  struct water_dfsph_run *run, struct thaw_error *err)
+{
+	struct ref *r = be;
+	return water_ref_dfsph(r->w, r->ice, k, dt, max_steps, run, err);
+}
+
+static const struct water_ops ref_ops = {ref_virtual, ref_sph, ref_coast, ref_settle, ref_dfsph, 1};
 
 enum thaw_status thaw_water_step_ref(struct thaw_ice *ice, struct thaw_water *w, float dt,
 				     struct thaw_water_stats *stats, struct thaw_error *err)

@@ -21,9 +21,9 @@
 /* A field added to the water state must be saved here, or said not to be
  * state (DFSPH: the marked place below). */
 #if UINTPTR_MAX == UINT64_MAX
-_Static_assert(sizeof(struct thaw_water) == 184,
+_Static_assert(sizeof(struct thaw_water) == 200,
 	       "struct thaw_water changed: save the new field in water_state.c (and its layout)");
-_Static_assert(sizeof(struct thaw_water_work) == 408,
+_Static_assert(sizeof(struct thaw_water_work) == 544,
 	       "struct thaw_water_work changed: save what a call reads from the one before in "
 	       "water_state.c (and its layout), or say there why it is scratch");
 #endif
@@ -39,24 +39,19 @@ static uint32_t table_slots(const struct thaw_water *w)
 }
 
 /*
- * DFSPH — the one place its state goes.  With the solver in
- * (w->params.solver == THAW_WATER_DFSPH) a call also reads w->dfsph_dt
- * (the last step) and the warm starts wk->pi and wk->pi_v (count each, in
- * the last sort's order, zero past count).  Then: write a u32 solver after
- * cell_start and, with DFSPH, f32 dfsph_dt, f32 pi[count], f32 pi_v[count];
- * read them in thaw_water_state_read (the solver says whether they follow,
- * so the reader still needs no run), check the solver and copy them in
- * thaw_water_state_apply, add "u32 solver, [DFSPH: f32 dfsph_dt, f32
- * pi[count], f32 pi_v[count]]" to the layout string below, and the fields
- * to struct thaw_water_state.  A DFSPH CL path's thaw_water_cl_read must
- * bring pi and pi_v to the host as it does the particles.
+ * DFSPH (w->params.solver == THAW_WATER_DFSPH) also reads w->dfsph_dt (the
+ * last step) and the warm starts wk->pi and wk->pi_v (count each, in the
+ * last sort's order); its neighbour lists, factors and sources are per
+ * step.  The solver comes first, so the reader needs no run to know
+ * whether they follow.
  */
 
 const char thaw_water_state_layout[] =
 	"WAT1: u32 capacity, u32 ice_count, f32 quantum, i32 nd, u32 count, u32 calls, "
 	"u32 grid_fit, u32 cell_slots, f32 pos[3 count], f32 vel[3 count], u32 vq[count], "
 	"u32 tag[count], i32 ice_vq[ice_count], f32 ice_carry[ice_count], "
-	"u32 cell_start[cell_slots]";
+	"u32 cell_start[cell_slots], u32 solver, [DFSPH: f32 dfsph_dt, f32 pi[count], "
+	"f32 pi_v[count]]";
 
 void thaw_water_state_write(const struct thaw_water *w, struct thaw_state_out *o)
 {
@@ -78,6 +73,12 @@ void thaw_water_state_write(const struct thaw_water *w, struct thaw_state_out *o
 	thaw_state_put_array(o, w->ice_vq, ni, 4);
 	thaw_state_put_array(o, w->ice_carry, ni, 4);
 	thaw_state_put_array(o, wk->cell_start, slots, 4);
+	thaw_state_put_u32(o, (uint32_t)w->params.solver);
+	if (w->params.solver == THAW_WATER_DFSPH) {
+		thaw_state_put_f32(o, w->dfsph_dt);
+		thaw_state_put_array(o, wk->pi, n, 4);
+		thaw_state_put_array(o, wk->pi_v, n, 4);
+	}
 }
 
 void thaw_water_state_free(struct thaw_water_state *s)
@@ -89,7 +90,9 @@ void thaw_water_state_free(struct thaw_water_state *s)
 	free(s->ice_vq);
 	free(s->ice_carry);
 	free(s->cell_start);
-	s->pos = s->vel = s->ice_carry = NULL;
+	free(s->pi);
+	free(s->pi_v);
+	s->pos = s->vel = s->ice_carry = s->pi = s->pi_v = NULL;
 	s->vq = s->tag = s->cell_start = NULL;
 	s->ice_vq = NULL;
 }
@@ -141,6 +144,29 @@ enum thaw_status thaw_water_state_read(struct thaw_state_in *in, struct thaw_wat
 	thaw_state_get_array(in, s->ice_vq, ni, 4);
 	thaw_state_get_array(in, s->ice_carry, ni, 4);
 	thaw_state_get_array(in, s->cell_start, nc, 4);
+	s->solver = thaw_state_get_u32(in);
+	if (in->truncated || s->solver > THAW_WATER_DFSPH)
+		return bad(err, file, "is cut short or names no solver");
+	if (s->solver == THAW_WATER_DFSPH) {
+		s->dfsph_dt = thaw_state_get_f32(in);
+		if (!thaw_state_fits(in, (uint64_t)n * 8, 1))
+			return bad(err, file, "is cut short");
+		s->pi = malloc(n * 4 + 4);
+		s->pi_v = malloc(n * 4 + 4);
+		if (!s->pi || !s->pi_v)
+			return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
+					      "out of memory");
+		thaw_state_get_array(in, s->pi, n, 4);
+		thaw_state_get_array(in, s->pi_v, n, 4);
+		if (in->truncated)
+			return bad(err, file, "is cut short");
+		if (!(s->dfsph_dt >= 0.0f) || !isfinite(s->dfsph_dt))
+			return bad(err, file, "holds a DFSPH step that is not finite");
+		for (size_t i = 0; i < n; i++)
+			if (!(s->pi[i] >= 0.0f) || !isfinite(s->pi[i]) || !(s->pi_v[i] >= 0.0f) ||
+			    !isfinite(s->pi_v[i]))
+				return bad(err, file, "holds a DFSPH pressure that is not finite");
+	}
 	if (in->truncated)
 		return bad(err, file, "is cut short");
 	for (size_t i = 0; i < 3 * n; i++)
@@ -166,6 +192,9 @@ enum thaw_status thaw_water_state_apply(const struct thaw_water_state *s, struct
 	w->grid_fit = s->grid_fit;
 	uint32_t slots = table_slots(w);
 	w->grid_fit = fit;
+	if (s->solver != (uint32_t)w->params.solver)
+		return thaw_error_set(err, THAW_ERR_RANGE, file, 0, 0, NULL,
+				      "the state's water solver is not this scene's");
 	if (s->capacity != w->capacity || s->ice_count != w->ice_count ||
 	    s->quantum != w->quantum || s->nd != w->nd || s->cell_slots != slots ||
 	    s->grid_fit > s->capacity)
@@ -183,6 +212,11 @@ enum thaw_status thaw_water_state_apply(const struct thaw_water_state *s, struct
 	memcpy(w->ice_vq, s->ice_vq, ni * 4);
 	memcpy(w->ice_carry, s->ice_carry, ni * 4);
 	memcpy(wk->cell_start, s->cell_start, (size_t)s->cell_slots * 4);
+	if (s->solver == THAW_WATER_DFSPH) {
+		memcpy(wk->pi, s->pi, n * 4);
+		memcpy(wk->pi_v, s->pi_v, n * 4);
+		w->dfsph_dt = s->dfsph_dt;
+	}
 	w->count = s->count;
 	w->calls = s->calls;
 	w->grid_fit = s->grid_fit;

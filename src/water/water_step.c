@@ -7,15 +7,13 @@
  */
 #include "water_priv.h"
 
-float water_coast_time(const struct thaw_water *w, const struct thaw_water_k *k, float dt,
-		       int substeps)
+float water_coast_time(const struct thaw_water *w, double sph, float dt)
 {
 	if (w->params.flags & THAW_WATER_NO_COAST)
 		return 0.0f;
 	/* water_setup_call's rule: capped when n dt_max falls short of dt by
 	 * more than its 1e-6; an uncapped call's n (dt/n) is dt up to one
 	 * rounding, and coasting for that would be a round for nothing */
-	double sph = (double)substeps * k->dt;
 	return sph < (double)dt * (1.0 - 1e-6) ? (float)((double)dt - sph) : 0.0f;
 }
 
@@ -34,6 +32,7 @@ enum thaw_status water_step(const struct water_ops *ops, void *be, struct thaw_w
 	int substeps;
 	water_setup_call(&k, w, dt, &substeps);
 	enum thaw_status rc;
+	double dfsph_time = 0.0;
 	if (dt > 0.0f) {
 		double t0 = thaw_now_ms();
 		uint32_t counter = w->count;
@@ -56,9 +55,20 @@ enum thaw_status water_step(const struct water_ops *ops, void *be, struct thaw_w
 		 * the substeps: what SPH absorbed is known only after a read. */
 		uint32_t slots = w->count;
 		struct water_timing t = {0};
-		if ((rc = ops->sph(be, &k, substeps, ops->timed ? &t : NULL, err)))
+		double sph = (double)substeps * k.dt;
+		if (w->params.solver == THAW_WATER_DFSPH) {
+			struct water_dfsph_run run = {.dt_prev = w->dfsph_dt};
+			if ((rc = ops->dfsph(be, &k, dt, w->params.max_substeps, &run, err)))
+				return rc;
+			w->dfsph_dt = run.dt_prev;
+			substeps = run.steps;
+			sph = dfsph_time = run.time;
+			st.iterations = run.iterations;
+			st.iterations_v = run.iterations_v;
+		} else if ((rc = ops->sph(be, &k, substeps, ops->timed ? &t : NULL, err))) {
 			return rc;
-		float remaining = water_coast_time(w, &k, dt, substeps);
+		}
+		float remaining = water_coast_time(w, sph, dt);
 		if (remaining > 0.0f && slots) {
 			double t2 = thaw_now_ms();
 			if ((rc = ops->coast(be, &k, slots, remaining,
@@ -82,6 +92,10 @@ enum thaw_status water_step(const struct water_ops *ops, void *be, struct thaw_w
 	st.substeps = substeps;
 	st.substep_dt = k.dt;
 	st.sph_time = (float)(substeps * (double)k.dt);
+	if (w->params.solver == THAW_WATER_DFSPH) {
+		st.sph_time = (float)dfsph_time;
+		st.substep_dt = substeps ? (float)(dfsph_time / substeps) : 0.0f;
+	}
 	if (stats)
 		*stats = st;
 	return THAW_OK;
