@@ -156,14 +156,14 @@ def main():
         if ran and 'llvmpipe' in err:
             check('tracer: CPU' in ran[0], 'auto traces on the CPU over llvmpipe: %r' % ran)
 
-        # render.water = metaballs: GL refuses it in one line naming the key
-        # (where there is GL at all), auto traces it on the CPU.
+        # render.water = metaballs: GL draws it (where there is GL at all;
+        # exit 3 without), auto traces it on the CPU.
         mb = ('--set', 'render.water=metaballs')
         rc, _, err = run('run', '-q', '-o', os.path.join(tmp, 'mb-gl'), '--tracer', 'gl',
                          *tiny, *mb)
         if rc != 3:
-            check(rc == 2 and 'render.water' in one_line_error(err, 'metaballs on GL'),
-                  'GL refuses metaballs, exit 2: %d %r' % (rc, err[-300:]))
+            check(rc == 0 and os.path.exists(os.path.join(tmp, 'mb-gl', 'frame_0000.png')),
+                  'GL draws metaballs, exit 0: %d %r' % (rc, err[-300:]))
         rc, _, err = run('run', '-v', '-o', os.path.join(tmp, 'mb-auto'), *tiny, *mb)
         ran = [l for l in err.splitlines() if '; tracer: ' in l]
         check(rc == 0 and len(ran) == 1 and 'tracer: CPU' in ran[0],

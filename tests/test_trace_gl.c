@@ -1,8 +1,10 @@
 /*
- * test_trace_gl.c — the GL tracer against its C twin, dry and with water
- * spheres (suite gl).  With --bench it instead times one 320x240 frame of a
- * 10k-triangle sphere with 0, 1k and 10k water spheres on both paths (meson
- * benchmark trace_frame; numbers in docs/trace.md).
+ * test_trace_gl.c — the GL tracer against its C twin, dry, with water
+ * spheres and with metaballs (render.water = metaballs; suite gl).  With
+ * --bench it instead times one 320x240 frame of a 10k-triangle sphere with
+ * 0, 1k and 10k water spheres on both paths, and with --bench-metaballs the
+ * same sphere in puddles of 0, 1k and 6k metaballs on GL, the C twin and the
+ * CPU tracer (meson benchmark trace_frame; numbers in docs/trace.md).
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -11,6 +13,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "shared/metaball.h"
 #include "testutil.h"
 #include "thaw/gl.h"
 #include "thaw/trace.h"
@@ -27,7 +30,12 @@
  * over the pixels within FUZZ (measured: 0.0001).  A ray that grazes an edge,
  * a checker line or the critical angle may take the other branch and change
  * its whole pixel: OUTLIER_FRAC of the pixels may do so, and MEAN_TOL, the
- * mean over all pixels, leaves room for that many at about 100 steps. */
+ * mean over all pixels, leaves room for that many at about 100 steps.
+ * Metaballs take the same bounds: a few-ulp change of a control point moves
+ * a clipped root (Bezier clipping to eps = 1e-5 of an interval) by far less
+ * than a pixel's worth of shading, and a ray grazing the isosurface is one
+ * more edge that may take the other branch (measured on llvmpipe: 0 pixels
+ * over FUZZ in every metaball scene). */
 #define FUZZ	       1
 #define NOISE_MEAN_TOL 0.01
 #define OUTLIER_FRAC   0.005
@@ -130,6 +138,28 @@ static void check_same(struct thaw_gl *gl, const struct thaw_scene *s,
 	CHECK(d.outliers <= OUTLIER_FRAC * W * H);
 	CHECK(d.noise_mean <= NOISE_MEAN_TOL);
 	CHECK(d.mean <= MEAN_TOL);
+}
+
+/* Metaballs: the bounds of check_same, and on the driver the dry hashes
+ * were recorded on, MB_RECORDED_OUTLIERS pixels over FUZZ at most.  There
+ * GL and the C twin agree to FUZZ in every metaball scene (measured), so a
+ * pixel more is a change of the GLSL: a threshold T off by 1.4e-5 of itself
+ * moves 1-2 pixels and stays inside OUTLIER_FRAC; this catches it. */
+#define MB_RECORDED_OUTLIERS 0
+
+static void check_metaballs(struct thaw_gl *gl, const struct thaw_scene *s,
+			    const struct thaw_trace_frame *f, const char *what)
+{
+	static uint8_t a[W * H * 3], b[W * H * 3];
+	CHECK(both(gl, s, f, a, b, NULL, NULL) == 0);
+	struct diff d = compare(a, b, W, H);
+	fprintf(stderr, "%s: max %d, mean %.4f (%.4f within fuzz), %d pixel(s) over %d\n", what,
+		d.max, d.mean, d.noise_mean, d.outliers, FUZZ);
+	CHECK(d.outliers <= OUTLIER_FRAC * W * H);
+	CHECK(d.noise_mean <= NOISE_MEAN_TOL);
+	CHECK(d.mean <= MEAN_TOL);
+	if (strcmp(thaw_gl_describe(gl), dry_gl_driver) == 0)
+		CHECK(d.outliers <= MB_RECORDED_OUTLIERS);
 }
 
 static void scene_full(struct thaw_scene *s)
@@ -257,6 +287,147 @@ static void test_water_compare(struct thaw_gl *gl)
 	fx_mesh_free(&m);
 }
 
+/* A puddle on a slab of clear ice: side x side drops per layer on a
+ * jittered lattice of spacing dx (r_eq = 0.62 dx, the SPH spacing's ball,
+ * docs/metaball.md), the lowest layer half sunk into the slab's top face
+ * y = 0.5, so the drops merge, touch the ice and lie deeper along a ray
+ * than one list holds. */
+static void puddle_on_ice(struct fx_mesh *m, struct fx_water *w, int side, int layers, float dx)
+{
+	/* its bottom 2 cm above the floor: a face on the floor plane would
+	 * tie with it, a coin flip of the last bit for every ray that gets there */
+	fx_box(m, (float[3]){0.0f, 0.26f, 0.0f}, (float[3]){1.4f, 0.48f, 1.2f}, 0.0f);
+	fx_build_bvh(m);
+	fx_rng = 0x2545f4914f6cdd1dull;
+	for (int l = 0; l < layers; l++)
+		for (int i = 0; i < side * side; i++) {
+			float c[3] = {((float)(i % side) - 0.5f * (float)(side - 1)) * dx,
+				      0.5f + (0.2f + (float)l) * dx,
+				      0.15f + ((float)(i / side) - 0.5f * (float)(side - 1)) * dx};
+			for (int a = 0; a < 3; a++)
+				c[a] += 0.2f * dx * (fx_rand() - 0.5f);
+			fx_drop(w, c[0], c[1], c[2], 0.62f * dx);
+		}
+	fx_build_water(w);
+}
+
+/* The most supports (R = sqrt 3 r) of w that a primary ray of s crosses
+ * above the plane y = top (the slab's face), counted by one list of all
+ * the balls (kept + dropped): more than THAW_METABALL_MAX_BALLS means the
+ * tracers must gather again past the list's cut (RESUME). */
+static uint32_t deepest_primary(const struct thaw_scene *s, const struct fx_water *w, float top)
+{
+	thaw_f3 pos =
+		thaw_f3_make(s->camera.position[0], s->camera.position[1], s->camera.position[2]);
+	thaw_f3 fwd = thaw_f3_normalize(thaw_f3_sub(
+		thaw_f3_make(s->camera.look_at[0], s->camera.look_at[1], s->camera.look_at[2]),
+		pos));
+	thaw_f3 rt = thaw_f3_normalize(thaw_f3_cross(
+		fwd, thaw_f3_make(s->camera.up[0], s->camera.up[1], s->camera.up[2])));
+	thaw_f3 up = thaw_f3_cross(rt, fwd);
+	float th = tanf(0.5f * s->camera.fov_deg * 3.14159265f / 180.0f);
+	float asp = (float)s->render.width / (float)s->render.height;
+	static struct thaw_metaball_list l;
+	uint32_t deepest = 0;
+	for (int y = 0; y < s->render.height; y++)
+		for (int x = 0; x < s->render.width; x++) {
+			float sx = 2.0f * ((float)x + 0.5f) / (float)s->render.width - 1.0f;
+			float sy = 1.0f - 2.0f * ((float)y + 0.5f) / (float)s->render.height;
+			thaw_f3 d = thaw_f3_normalize(
+				thaw_f3_add(thaw_f3_add(fwd, thaw_f3_scale(rt, th * asp * sx)),
+					    thaw_f3_scale(up, th * sy)));
+			if (!(d.y < 0.0f))
+				continue;
+			thaw_metaball_list_init(&l, 0.0f, (top - pos.y) / d.y);
+			for (uint32_t i = 0; i < w->count; i++) {
+				const float *b = w->s + 4 * (size_t)i;
+				thaw_metaball_list_add(&l, thaw_f3_make(b[0], b[1], b[2]),
+						       THAW_METABALL_R_PER_REQ * b[3],
+						       THAW_METABALL_Q, pos, d);
+			}
+			if (l.n + l.dropped > deepest)
+				deepest = l.n + l.dropped;
+		}
+	return deepest;
+}
+
+/* render.water = metaballs (thesis 4.2-4.3), GL against the C twin: the
+ * dry variant (ice shadows per body), drops alone, over ice and floor,
+ * opaque ice, depth 0, no LBVH (every ball gathered), and the puddle on
+ * ice (merged drops, water-ice refraction, shadows through both, rays
+ * deeper than a list). */
+static void test_metaball_compare(struct thaw_gl *gl)
+{
+	struct thaw_scene s;
+	struct fx_mesh m = {0};
+	struct fx_water w = {0};
+	struct thaw_gl_buffer vb = {0}, nb = {0}, sb = {0}, snb = {0};
+
+	scene_full(&s);
+	s.render.water = THAW_TRACE_WATER_METABALLS;
+	mesh_full(&m);
+	water_50(&w);
+	CHECK(upload(gl, &m, &vb, &nb) == 0);
+	CHECK(upload_water(gl, &w, &sb, &snb) == 0);
+	struct thaw_trace_frame f = fx_frame(&m);
+	f.verts = &vb;
+	f.nodes = &nb;
+	check_metaballs(gl, &s, &f, "metaballs, dry (ice shadows per body)");
+	fx_add_water(&f, &w);
+	f.spheres = &sb;
+	f.sphere_nodes = &snb;
+	check_metaballs(gl, &s, &f, "metaballs: ice + floor + 50 drops");
+	f.metaball_no_bvh = 1;
+	check_metaballs(gl, &s, &f, "metaballs, no LBVH");
+	f.metaball_no_bvh = 0;
+
+	s.render.ice_transparency = 1.0f; /* only the water refracts */
+	check_metaballs(gl, &s, &f, "metaballs, opaque ice");
+
+	s.floor.enabled = 0;
+	s.render.max_depth = 0;
+	check_metaballs(gl, &s, &f, "metaballs, no floor, depth 0");
+
+	scene_full(&s);
+	s.render.water = THAW_TRACE_WATER_METABALLS;
+	struct thaw_trace_frame only = {0};
+	fx_add_water(&only, &w);
+	only.spheres = &sb;
+	only.sphere_nodes = &snb;
+	check_metaballs(gl, &s, &only, "metaballs, no mesh");
+
+	struct fx_mesh pm = {0};
+	struct fx_water pw = {0};
+	struct thaw_gl_buffer pvb = {0}, pnb = {0}, psb = {0}, psnb = {0};
+	puddle_on_ice(&pm, &pw, 12, 3, 0.05f);
+	CHECK(upload(gl, &pm, &pvb, &pnb) == 0);
+	CHECK(upload_water(gl, &pw, &psb, &psnb) == 0);
+	struct thaw_trace_frame pf = fx_frame(&pm);
+	pf.verts = &pvb;
+	pf.nodes = &pnb;
+	fx_add_water(&pf, &pw);
+	pf.spheres = &psb;
+	pf.sphere_nodes = &psnb;
+	uint32_t deep = deepest_primary(&s, &pw, 0.5f);
+	fprintf(stderr, "puddle: %u drops, up to %u supports along a primary ray\n", pw.count,
+		deep);
+	CHECK(deep > THAW_METABALL_MAX_BALLS);
+	check_metaballs(gl, &s, &pf, "metaballs: a puddle of 432 drops on ice");
+
+	thaw_gl_buffer_destroy(&pvb);
+	thaw_gl_buffer_destroy(&pnb);
+	thaw_gl_buffer_destroy(&psb);
+	thaw_gl_buffer_destroy(&psnb);
+	fx_water_free(&pw);
+	fx_mesh_free(&pm);
+	thaw_gl_buffer_destroy(&sb);
+	thaw_gl_buffer_destroy(&snb);
+	thaw_gl_buffer_destroy(&vb);
+	thaw_gl_buffer_destroy(&nb);
+	fx_water_free(&w);
+	fx_mesh_free(&m);
+}
+
 /* Dry frames on one tracer before and after a wet one: bit-identical to
  * each other, and on the recorded driver to the images from before water. */
 static void test_dry_unchanged(struct thaw_gl *gl)
@@ -332,11 +503,6 @@ static void test_errors(struct thaw_gl *gl)
 	thaw_gl_buffer_destroy(NULL);
 
 	scene_full(&s);
-	/* GL draws water as spheres only: metaballs are refused, by name */
-	s.render.water = THAW_TRACE_WATER_METABALLS;
-	CHECK(thaw_trace_gl_create(gl, &s, &t, &err) == THAW_ERR_USAGE && !t);
-	CHECK(strcmp(err.key, "render.water") == 0);
-	s.render.water = THAW_TRACE_WATER_SPHERES;
 	mesh_full(&m);
 	CHECK(upload(gl, &m, &vb, &nb) == 0);
 	CHECK(thaw_trace_gl_create(gl, &s, &t, &err) == THAW_OK);
@@ -511,6 +677,126 @@ static int bench(struct thaw_gl *gl)
 	return rc;
 }
 
+/* Median of n wall times (sorts ms). */
+static double median_ms(double *ms, int n)
+{
+	for (int i = 1; i < n; i++)
+		for (int j = i; j > 0 && ms[j] < ms[j - 1]; j--) {
+			double x = ms[j];
+			ms[j] = ms[j - 1];
+			ms[j - 1] = x;
+		}
+	return ms[n / 2];
+}
+
+/* --bench-metaballs: render.water = metaballs, 320x240, the 10k-triangle
+ * sphere of bench() (clear ice over the floor, one light, max_depth 4) in a
+ * puddle of n drops, two layers on a jittered lattice of spacing 3 cm
+ * (r_eq = 0.62 dx, the SPH spacing's ball) around its foot: GL (median of
+ * 3 after a first frame that also builds the shader), the C twin (one
+ * frame) and the CPU tracer on every core (median of 3), GL against C. */
+static int bench_metaballs(struct thaw_gl *gl)
+{
+	enum { BW = 320, BH = 240, RUNS = 3 };
+	static const uint32_t counts[] = {0, 1000, 6000};
+	const float dx = 0.03f;
+	struct thaw_scene s;
+	struct fx_mesh m = {0};
+	struct thaw_gl_buffer vb = {0}, nb = {0};
+	struct thaw_trace_cpu *cpu = NULL;
+	struct thaw_error err = {0};
+	uint8_t *a = malloc(BW * BH * 3), *b = malloc(BW * BH * 3), *c = malloc(BW * BH * 3);
+	int rc = 0;
+
+	fx_scene(&s, BW, BH);
+	s.floor.enabled = 1;
+	s.render.ice_transparency = 0.3f;
+	s.render.water = THAW_TRACE_WATER_METABALLS;
+	fx_sphere(&m, (float[3]){0, 0.5f, 0}, 0.5f, 100, 51);
+	fx_build_bvh(&m);
+	if (!a || !b || !c || upload(gl, &m, &vb, &nb) ||
+	    thaw_trace_cpu_create(&(struct thaw_trace_cpu_desc){0}, &cpu, &err))
+		return 1;
+	printf("metaballs %dx%d, %u triangles; ms per frame (GL: median of %d after the first; "
+	       "C twin: one frame; CPU tracer: median of %d, all cores)\n",
+	       BW, BH, m.tri_count, RUNS, RUNS);
+	printf("%6s %9s %9s %9s %9s   GL vs C\n", "drops", "GL first", "GL", "C twin", "CPU");
+	for (size_t k = 0; k < sizeof(counts) / sizeof(counts[0]) && !rc; k++) {
+		struct fx_water w = {0};
+		struct thaw_gl_buffer sb = {0}, snb = {0};
+		struct thaw_trace_frame f = fx_frame(&m);
+		struct thaw_trace_gl *t = NULL;
+		double ms[RUNS], gl_first, gl_ms, ref_ms, cpu_med, t0;
+		f.verts = &vb;
+		f.nodes = &nb;
+		uint32_t side = 1;
+		while (2 * side * side < counts[k])
+			side++;
+		fx_rng = 0x9e3779b97f4a7c15ull;
+		for (uint32_t i = 0; i < counts[k]; i++) {
+			uint32_t layer = i / (side * side), q = i % (side * side);
+			float x = ((float)(q % side) - 0.5f * (float)side) * dx;
+			float z = 0.3f + ((float)(q / side) - 0.5f * (float)side) * dx;
+			float y = (0.6f + (float)layer) * dx;
+			fx_drop(&w, x + 0.2f * dx * (fx_rand() - 0.5f),
+				y + 0.2f * dx * (fx_rand() - 0.5f),
+				z + 0.2f * dx * (fx_rand() - 0.5f), 0.62f * dx);
+		}
+		if (w.count) {
+			fx_build_water(&w);
+			if (upload_water(gl, &w, &sb, &snb))
+				rc = 1;
+			fx_add_water(&f, &w);
+			f.spheres = &sb;
+			f.sphere_nodes = &snb;
+		}
+		if (!rc && thaw_trace_gl_create(gl, &s, &t, &err))
+			rc = 1;
+		t0 = thaw_now_ms();
+		if (!rc && thaw_trace_gl_render(t, &f, a, &err))
+			rc = 1;
+		gl_first = thaw_now_ms() - t0;
+		for (int i = 0; i < RUNS && !rc; i++) {
+			t0 = thaw_now_ms();
+			rc = thaw_trace_gl_render(t, &f, a, &err) != THAW_OK;
+			ms[i] = thaw_now_ms() - t0;
+		}
+		gl_ms = rc ? 0.0 : median_ms(ms, RUNS);
+		t0 = thaw_now_ms();
+		if (!rc && thaw_trace_ref_render(&s, &f, b, &err))
+			rc = 1;
+		ref_ms = thaw_now_ms() - t0;
+		for (int i = 0; i < RUNS && !rc; i++) {
+			t0 = thaw_now_ms();
+			rc = thaw_trace_cpu_render(cpu, &s, &f, c, &err) != THAW_OK;
+			ms[i] = thaw_now_ms() - t0;
+		}
+		cpu_med = rc ? 0.0 : median_ms(ms, RUNS);
+		if (rc) {
+			thaw_error_print(&err, stderr);
+		} else {
+			struct diff d = compare(a, b, BW, BH);
+			printf("%6u %9.1f %9.1f %9.1f %9.1f   max %d, mean %.4f, %d over %d; CPU "
+			       "%s\n",
+			       w.count, gl_first, gl_ms, ref_ms, cpu_med, d.max, d.mean, d.outliers,
+			       FUZZ, memcmp(b, c, BW * BH * 3) ? "differs" : "= C twin");
+		}
+		fflush(stdout);
+		thaw_trace_gl_destroy(t);
+		thaw_gl_buffer_destroy(&sb);
+		thaw_gl_buffer_destroy(&snb);
+		fx_water_free(&w);
+	}
+	thaw_trace_cpu_destroy(cpu);
+	thaw_gl_buffer_destroy(&vb);
+	thaw_gl_buffer_destroy(&nb);
+	fx_mesh_free(&m);
+	free(a);
+	free(b);
+	free(c);
+	return rc;
+}
+
 int main(int argc, char **argv)
 {
 	struct thaw_gl *gl = NULL;
@@ -531,8 +817,14 @@ int main(int argc, char **argv)
 		thaw_gl_destroy(gl);
 		return rc;
 	}
+	if (argc > 1 && strcmp(argv[1], "--bench-metaballs") == 0) {
+		int rc = bench_metaballs(gl);
+		thaw_gl_destroy(gl);
+		return rc;
+	}
 	test_compare(gl);
 	test_water_compare(gl);
+	test_metaball_compare(gl);
 	test_dry_unchanged(gl);
 	test_errors(gl);
 	thaw_gl_destroy(gl);

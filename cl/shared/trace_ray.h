@@ -45,7 +45,7 @@ struct trace_ctx {
 	THAW_GLOBAL const float *s;			  /* water spheres, 4 floats each */
 	THAW_GLOBAL const struct thaw_trace_node *snodes; /* their LBVH */
 	int water;					  /* THAW_WATER */
-	int metaballs; /* render.water = metaballs: thesis 4.2-4.3 (the GL tracer refuses it) */
+	int metaballs; /* render.water = metaballs: thesis 4.2-4.3 (GL: its GLSL twin) */
 	float mb_pad;  /* (sqrt 3 - 1) max r: the sphere LBVH's boxes grown to the supports */
 	int mb_brute;  /* gather every ball, no LBVH walk (Experiment 4, no BVH) */
 	uint64_t *mb;  /* metaball queries (thaw_metaball_list_hit calls); NULL: not counted */

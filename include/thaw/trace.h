@@ -38,7 +38,7 @@
  * whose children are both ~0, none has none).  Water particles: spheres of
  * THAW_TRACE_FLOATS_PER_SPHERE floats (centre x, y, z, radius; m) with an
  * LBVH of the same node layout and count rule; with render.water = spheres
- * each sphere is a surface of its own, with metaballs (host tracers only)
+ * each sphere is a surface of its own, with metaballs (every tracer)
  * each is a ball of support sqrt(3) radius and the drops merge into one
  * isosurface (thesis 4.2; docs/trace.md).  Output: sRGB, 8 bits
  * per channel, packed RGB, w*h*3 bytes.
@@ -60,8 +60,8 @@
 #define THAW_TRACE_MAX_SIDE 16384
 /* render.water: how the water particles are drawn (docs/trace.md) */
 enum thaw_trace_water {
-	THAW_TRACE_WATER_SPHERES = 0, /* each particle its own sphere (GL, CPU, C twin) */
-	THAW_TRACE_WATER_METABALLS,   /* thesis 4.2-4.3: one isosurface (CPU, C twin) */
+	THAW_TRACE_WATER_SPHERES = 0, /* each particle its own sphere */
+	THAW_TRACE_WATER_METABALLS,   /* thesis 4.2-4.3: one isosurface */
 };
 #define THAW_TRACE_IOR_MIN 1.0f
 #define THAW_TRACE_IOR_MAX 3.0f

@@ -46,6 +46,8 @@ trace_bench_exe = executable('bench_trace', files('../../tests/test_trace_gl.c')
   include_directories: [thaw_inc, include_directories('../../tests')],
   dependencies: [thaw_trace_dep, trace_fixture_dep], build_by_default: false)
 benchmark('trace_frame', trace_bench_exe, args: ['--bench'], timeout: 600)
+# render.water = metaballs on GL, the C twin and the CPU tracer (docs/trace.md).
+benchmark('trace_frame_metaballs', trace_bench_exe, args: ['--bench-metaballs'], timeout: 1800)
 # Frame times and Mrays/s per ray kind of every tracer on the bunny:
 # `thaw bench trace`, or meson test --benchmark trace_bench.  Not part of the
 # stage: a library of its own, linked only by the bench program and the CLI.

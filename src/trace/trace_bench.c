@@ -263,9 +263,10 @@ static enum thaw_status picture(const char *dir, const struct thaw_scene *scene,
 	return st;
 }
 
-/* --metaballs: the CPU tracer (GL refuses metaballs; the C twin draws the
- * same bytes, slower) on the bunny with n metaballs, the water LBVH (the
- * bvh stage's C build, timed) or none (every ball gathered per ray). */
+/* --metaballs: the CPU tracer (GL draws them too, 5x slower on llvmpipe:
+ * docs/trace.md; the C twin draws the same bytes, slower) on the bunny
+ * with n metaballs, the water LBVH (the bvh stage's C build, timed) or
+ * none (every ball gathered per ray). */
 static enum thaw_status bench_water(FILE *out, const struct thaw_scene *scene,
 				    const struct bunny *b, struct tracer *tr, int sizes[][2],
 				    int nsizes, const int *counts, int ncounts, int no_bvh,

@@ -3,16 +3,20 @@
  * defines, uploads struct thaw_trace_params as its uniform block, dispatches
  * one invocation per pixel and reads the packed pixels back.  A scene's
  * first frame with water builds a second variant (THAW_WATER 1) beside the
- * dry one, so dry frames neither pay for water nor change.
+ * dry one, so dry frames neither pay for water nor change.  With
+ * render.water = metaballs both variants are built with THAW_METABALLS 1,
+ * and each wet frame first reads the radii back for the LBVH's padding.
  */
 #include "thaw/trace.h"
 
 #include <epoxy/gl.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "gl_check.h"
+#include "shared/metaball.h"
 #include "trace_params.h"
 
 #define LOCAL_SIZE 8 /* local_size_x/y of trace.comp */
@@ -34,7 +38,10 @@ struct thaw_trace_gl {
 	GLuint water_program; /* THAW_WATER 1; 0 until a frame has water */
 	GLuint params_buf, image_buf, dummy_buf;
 	struct thaw_trace_params params;
+	int metaballs;	   /* render.water = metaballs: THAW_METABALLS 1 */
 	uint32_t *staging; /* w*h packed pixels read back */
+	float *spheres;	   /* metaballs: the frame's spheres read back, 4 floats each */
+	size_t spheres_cap;
 };
 
 /* The info log of a shader (is_program 0) or program, whole on stderr and as
@@ -80,8 +87,8 @@ static char *load_source(struct thaw_error *err)
 	return text;
 }
 
-static enum thaw_status build_program(const struct thaw_trace_params *p, int water, GLuint *out,
-				      struct thaw_error *err)
+static enum thaw_status build_program(const struct thaw_trace_params *p, int water, int metaballs,
+				      GLuint *out, struct thaw_error *err)
 {
 	char header[512];
 	const char *sources[2];
@@ -98,11 +105,12 @@ static enum thaw_status build_program(const struct thaw_trace_params *p, int wat
 		 "#define THAW_REFRACTION %d\n"
 		 "#define THAW_FLOOR %d\n"
 		 "#define THAW_WATER %d\n"
+		 "#define THAW_METABALLS %d\n"
 		 "#define THAW_MAX_LIGHTS %d\n"
 		 "#define THAW_BVH_STACK %d\n"
 		 "#line 1\n",
-		 p->flags[0], p->flags[1], p->flags[2], water != 0, THAW_SCENE_MAX_LIGHTS,
-		 THAW_TRACE_BVH_STACK);
+		 p->flags[0], p->flags[1], p->flags[2], water != 0, metaballs != 0,
+		 THAW_SCENE_MAX_LIGHTS, THAW_TRACE_BVH_STACK);
 	body = load_source(err);
 	if (!body)
 		return err ? err->code : THAW_ERR_IO;
@@ -148,25 +156,20 @@ enum thaw_status thaw_trace_gl_create(struct thaw_gl *gl, const struct thaw_scen
 	if (!gl || !scene)
 		return thaw_error_set(err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
 				      "trace: a GL context and a scene are required");
-	/* The shader draws water as spheres only; metaballs (thesis 4.2) are
-	 * the host tracers' (docs/trace.md). */
-	if (scene->render.water == THAW_TRACE_WATER_METABALLS)
-		return thaw_error_set(err, THAW_ERR_USAGE, scene->path, 0, 0, "render.water",
-				      "metaballs are drawn by the CPU tracer and the C twin only "
-				      "(--tracer cpu or ref); GL draws water as spheres");
 	t = calloc(1, sizeof(*t));
 	if (!t)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
 				      "trace: out of memory");
 	if ((st = thaw_trace_params_setup(scene, NULL, &t->params, err)))
 		goto err_free;
+	t->metaballs = scene->render.water == THAW_TRACE_WATER_METABALLS;
 	pixels = (size_t)t->params.counts[0] * (size_t)t->params.counts[1];
 	t->staging = malloc(pixels * sizeof(*t->staging));
 	if (!t->staging) {
 		st = thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "trace: out of memory");
 		goto err_free;
 	}
-	if ((st = build_program(&t->params, 0, &t->program, err)))
+	if ((st = build_program(&t->params, 0, t->metaballs, &t->program, err)))
 		goto err_free;
 
 	gl_clear_errors();
@@ -209,6 +212,35 @@ static enum thaw_status pick_buffer(const struct thaw_trace_gl *t, const struct 
 	return THAW_OK;
 }
 
+/* Metaballs: the sphere LBVH's boxes grow by (sqrt 3 - 1) max r, the C
+ * twin's thaw_trace_host_setup on the same floats.  The radii are read back
+ * from the GL buffer, which OpenCL may have written (the frame's host copy
+ * is then stale). */
+static enum thaw_status metaball_pad(struct thaw_trace_gl *t, GLuint spheres, uint32_t n,
+				     float *pad, struct thaw_error *err)
+{
+	size_t floats = (size_t)n * THAW_TRACE_FLOATS_PER_SPHERE;
+	float rmax = 0.0f;
+
+	if (floats > t->spheres_cap) {
+		float *s = realloc(t->spheres, floats * sizeof(float));
+		if (!s)
+			return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
+					      "trace: out of memory");
+		t->spheres = s;
+		t->spheres_cap = floats;
+	}
+	gl_clear_errors();
+	glGetNamedBufferSubData(spheres, 0, (GLsizeiptr)(floats * sizeof(float)), t->spheres);
+	enum thaw_status st = gl_check("reading the water spheres back", err);
+	if (st)
+		return st;
+	for (uint32_t i = 0; i < n; i++)
+		rmax = fmaxf(rmax, t->spheres[4 * (size_t)i + 3]);
+	*pad = (THAW_METABALL_R_PER_REQ - 1.0f) * rmax;
+	return THAW_OK;
+}
+
 enum thaw_status thaw_trace_gl_render(struct thaw_trace_gl *t, const struct thaw_trace_frame *f,
 				      uint8_t *rgb, struct thaw_error *err)
 {
@@ -242,7 +274,11 @@ enum thaw_status thaw_trace_gl_render(struct thaw_trace_gl *t, const struct thaw
 		return st;
 	/* compiled once, on the first wet frame: a dry scene never builds it */
 	if (f->sphere_count > 0 && !t->water_program &&
-	    (st = build_program(&t->params, 1, &t->water_program, err)))
+	    (st = build_program(&t->params, 1, t->metaballs, &t->water_program, err)))
+		return st;
+	float pad = 0.0f;
+	if (t->metaballs && f->sphere_count > 0 &&
+	    (st = metaball_pad(t, spheres, f->sphere_count, &pad, err)))
 		return st;
 	program = f->sphere_count > 0 ? t->water_program : t->program;
 	w = t->params.counts[0];
@@ -251,6 +287,8 @@ enum thaw_status thaw_trace_gl_render(struct thaw_trace_gl *t, const struct thaw
 	t->params.counts[3] = (int32_t)f->node_count;
 	t->params.wcounts[0] = (int32_t)f->sphere_count;
 	t->params.wcounts[1] = (int32_t)f->sphere_node_count;
+	memcpy(&t->params.wcounts[2], &pad, sizeof(pad)); /* intBitsToFloat in the shader */
+	t->params.wcounts[3] = f->metaball_no_bvh != 0;
 
 	gl_clear_errors();
 	glNamedBufferSubData(t->params_buf, 0, sizeof(t->params), &t->params);
@@ -289,6 +327,7 @@ void thaw_trace_gl_destroy(struct thaw_trace_gl *t)
 	glDeleteBuffers(1, &t->params_buf);
 	glDeleteProgram(t->water_program);
 	glDeleteProgram(t->program);
+	free(t->spheres);
 	free(t->staging);
 	free(t);
 }

@@ -39,7 +39,10 @@ struct thaw_trace_params {
 	int32_t counts[4];  /* width, height, tri_count, node_count */
 	int32_t flags[4];   /* max_depth, refraction on, floor on, light_count */
 	float water[4];	    /* rgb albedo; a = alpha of Eq. 4.7 for water */
-	int32_t wcounts[4]; /* sphere_count, sphere_node_count, unused, unused */
+	int32_t wcounts[4]; /* sphere_count, sphere_node_count; GL only, render.water =
+			     * metaballs: the float bits of the LBVH boxes' growth
+			     * (sqrt 3 - 1) max r, and metaball_no_bvh (the C twin
+			     * keeps both in struct trace_ctx, 0 here) */
 	float light_pos[THAW_SCENE_MAX_LIGHTS][4];
 	float light_col[THAW_SCENE_MAX_LIGHTS][4]; /* rgb = color * intensity */
 };
