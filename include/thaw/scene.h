@@ -115,13 +115,14 @@ struct thaw_scene_thermal {
 /* Meltwater (thesis 3.4-3.5); the full set of knobs is struct
  * thaw_water_params, these are the ones a scene sets. */
 struct thaw_scene_water {
-	int enabled;	    /* 0: melt water is only counted, never moved */
-	float flow_speed;   /* m/s, virtual water running over the ice */
-	float launch_speed; /* m/s, a new water particle leaving the ice */
-	float viscosity;    /* m^2/s, kinematic */
-	int tension;	    /* interfacial tension of Eq. 3.14 on/off */
-	int max_substeps;   /* SPH substeps per frame; beyond: slow motion */
-	int solver;	    /* enum thaw_water_solver */
+	int enabled;	     /* 0: melt water is only counted, never moved */
+	float flow_speed;    /* m/s, virtual water running over the ice */
+	float launch_speed;  /* m/s, a new water particle leaving the ice */
+	float viscosity;     /* m^2/s, kinematic */
+	int tension;	     /* interfacial tension of Eq. 3.14 on/off */
+	int max_substeps;    /* SPH substeps per frame; beyond: slow motion */
+	int solver;	     /* enum thaw_water_solver */
+	float particle_size; /* water particle spacing in ice voxels (1: V_d of 3.4.2) */
 };
 
 struct thaw_scene_output {

@@ -63,6 +63,12 @@ struct thaw_water_params run_water_params(const struct thaw_scene *s, const stru
 		.max_substeps = thaw_water_substeps_per_call(s->water.max_substeps,
 							     s->simulation.steps_per_frame),
 		.solver = s->water.solver,
+		/* (size h)^3; size 1 leaves it to the stage: V_d of the ice */
+		.particle_volume = s->water.particle_size > 1.0f
+					   ? thaw_thermal_melt_volume(ice) *
+						     s->water.particle_size *
+						     s->water.particle_size * s->water.particle_size
+					   : 0.0f,
 		.flags = (s->water.tension ? 0 : THAW_WATER_NO_TENSION) |
 			 (s->water.viscosity > 0 ? 0 : THAW_WATER_NO_VISCOSITY),
 	};
@@ -86,8 +92,8 @@ struct thaw_water_params run_water_params(const struct thaw_scene *s, const stru
  * rest (particle volume, bounds, capacity) follow from the ice. */
 void run_water_blame(struct thaw_error *err, const struct thaw_scene *s)
 {
-	static const char *const keys[] = {"flow_speed", "launch_speed", "viscosity",
-					   "max_substeps", "solver"};
+	static const char *const keys[] = {"flow_speed",   "launch_speed", "viscosity",
+					   "max_substeps", "solver",	   "particle_volume"};
 	char key[64] = "water";
 	if (!err)
 		return;

@@ -257,6 +257,10 @@ const struct scene_key scene_keys[] = {
 	 AT(thaw_scene_water, max_substeps),
 	 .help = "SPH substeps per frame: each step gets max_substeps / steps_per_frame, rounded "
 		 "down, at least 1; beyond, slow motion"},
+	{SEC_WATER, "particle_size", KT_FLOAT, "", D(1), NULL, RANGE(1, 4),
+	 AT(thaw_scene_water, particle_size),
+	 .help = "water particle spacing in ice voxels (3.4.2's V_d is one voxel: 1); a coarser "
+		 "particle holds size^3 voxels of water"},
 	{SEC_WATER, "solver", KT_ENUM, "", D(0), "wcsph", RANGE(0, 0), AT(thaw_scene_water, solver),
 	 .names = water_solvers,
 	 .help = "pressure solver: wcsph (the thesis's Tait equation, substeps from the speed of "
