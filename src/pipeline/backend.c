@@ -45,11 +45,6 @@ static int gl_is_software(const struct thaw_gl *gl)
 static enum thaw_status open_tracer(struct run *r, enum thaw_tracer tracer, struct thaw_error *err)
 {
 	enum thaw_status st;
-	if (tracer == THAW_TRACER_AUTO && r->scene->render.water == THAW_TRACE_WATER_METABALLS) {
-		/* GL draws water as spheres only (thaw_trace_gl_create refuses) */
-		thaw_log_verbose("render.water = metaballs: tracing on the CPU");
-		tracer = THAW_TRACER_CPU;
-	}
 	if (tracer == THAW_TRACER_GL || tracer == THAW_TRACER_AUTO) {
 		struct thaw_error gl_err = {0};
 		st = thaw_gl_create(&r->gl, &gl_err);
