@@ -10,12 +10,22 @@
  * water_density, water_force; when the substeps were capped, rounds of the
  * sort and water_coast spend the time left on isolated drops;
  * water_spheres ends the call.
+ *
+ * DFSPH (water.solver = dfsph, shared/water_dfsph.h) in place of the
+ * substeps, per step: the sort, water_dfsph_follow, water_dfsph_density
+ * (again when a list outgrew the stride), the divergence solve
+ * (water_dfsph_source, then per Jacobi iteration water_dfsph_accel,
+ * water_dfsph_relax and water_dfsph_sum, whose partials the host adds;
+ * water_dfsph_accel and water_dfsph_scale at the end), water_dfsph_kick,
+ * water_dfsph_force, water_dfsph_speed2, water_dfsph_kick, the density
+ * solve, water_dfsph_advance: src/water/water_dfsph.c's order.
  */
 /* The C twin is built without contraction; fusing here would break the
  * bit-for-bit agreement the CL test checks. */
 #pragma OPENCL FP_CONTRACT OFF
 
 #include "shared/water_coast.h"
+#include "shared/water_dfsph.h"
 #include "shared/water_sph.h"
 #include "shared/water_virtual.h"
 
@@ -232,4 +242,146 @@ __kernel void water_coast(struct thaw_water_k k, __global const float *pos,
 		return;
 	clock_out[i] = thaw_water_coast(&k, i, clock_in[sorted[i]], pos, vel, cell_start, cell,
 					alive, pos_out, vel_out, counter);
+}
+
+/* DFSPH: the warm starts follow the sort (sorted[s] is the slot s came
+ * from); slots the sort freed, up to n (the slots before it), get 0. */
+__kernel void water_dfsph_follow(struct thaw_water_k k, uint n, __global const uint *cell_start,
+				 __global const uint *sorted, __global const float *pi,
+				 __global const float *pi_v, __global float *pi_out,
+				 __global float *pi_v_out)
+{
+	uint s = get_global_id(0);
+	if (s >= n)
+		return;
+	int live = s < cell_start[k.nbuckets];
+	pi_out[s] = live ? pi[sorted[s]] : 0.0f;
+	pi_v_out[s] = live ? pi_v[sorted[s]] : 0.0f;
+}
+
+/* [BK17] Eq. 11: density, factor, neighbour count and list; *longest
+ * gets the longest list, so the host can redo the pass with a longer
+ * stride. */
+__kernel void water_dfsph_density(struct thaw_water_k k, uint stride, __global const float *pos,
+				  __global const uint *pvq, __global const uint *cell_start,
+				  __global const int *cell, __global const uchar *alive,
+				  __global float *density, __global float *factor,
+				  __global uint *nbrs, __global uint *list_n, __global uint *lj,
+				  __global float *lme, __global float *lmh, __global float *lb,
+				  __global uint *longest)
+{
+	uint i = get_global_id(0);
+	if (i >= cell_start[k.nbuckets])
+		return;
+	thaw_water_dfsph_density(&k, i, pos, pvq, cell_start, cell, alive, stride, density, factor,
+				 nbrs, list_n, lj, lme, lmh, lb);
+	atomic_max(longest, list_n[i]);
+}
+
+/* The start of a solve: source and warm start. */
+__kernel void water_dfsph_source(struct thaw_water_k k, uint n, int divergence, uint stride,
+				 __global const float *vel, __global const float *density,
+				 __global const uint *nbrs, __global const uint *list_n,
+				 __global const uint *lj, __global const float *lmh,
+				 __global const float *lb, __global float *src, __global float *pi)
+{
+	uint i = get_global_id(0);
+	if (i >= n)
+		return;
+	thaw_water_dfsph_source(&k, i, divergence, stride, vel, density, nbrs, list_n, lj, lmh, lb,
+				src, pi);
+}
+
+/* The pressure accelerations of the current pi. */
+__kernel void water_dfsph_accel(uint n, uint stride, __global const float *pi,
+				__global const uint *list_n, __global const uint *lj,
+				__global const float *lme, __global const float *lb,
+				__global float *acc)
+{
+	uint i = get_global_id(0);
+	if (i >= n)
+		return;
+	thaw_f3_store(acc, i, thaw_water_dfsph_list_accel(i, stride, pi, list_n, lj, lme, lb));
+}
+
+/* One Jacobi update of pi; err gets the error left. */
+__kernel void water_dfsph_relax(struct thaw_water_k k, uint n, int divergence, uint stride,
+				__global const float *acc, __global const float *src,
+				__global const float *factor, __global const uint *nbrs,
+				__global const uint *list_n, __global const uint *lj,
+				__global const float *lmh, __global const float *lb,
+				__global float *pi, __global float *err)
+{
+	uint i = get_global_id(0);
+	if (i >= n)
+		return;
+	thaw_water_dfsph_relax(&k, i, divergence, stride, acc, src, factor, nbrs, list_n, lj, lmh,
+			       lb, pi, err);
+}
+
+/* The partial sums of v, THAW_WATER_DFSPH_CHUNK values each. */
+__kernel void water_dfsph_sum(uint chunks, uint n, __global const float *v, __global float *partial)
+{
+	uint c = get_global_id(0);
+	if (c >= chunks)
+		return;
+	partial[c] = thaw_water_dfsph_chunk_sum(c, n, v);
+}
+
+/* The partial maxima of the CFL's speed. */
+__kernel void water_dfsph_speed2(uint chunks, uint n, float dt, __global const float *vel,
+				 __global const float *acc, __global float *partial)
+{
+	uint c = get_global_id(0);
+	if (c >= chunks)
+		return;
+	partial[c] = thaw_water_dfsph_chunk_speed2(c, n, dt, vel, acc);
+}
+
+/* pi kept as pi scale for the next step's warm start. */
+__kernel void water_dfsph_scale(uint n, float scale, __global float *pi)
+{
+	uint i = get_global_id(0);
+	if (i >= n)
+		return;
+	pi[i] *= scale;
+}
+
+/* vel_out = vel + dt acc (may be vel itself). */
+__kernel void water_dfsph_kick(uint n, float dt, __global const float *vel,
+			       __global const float *acc, __global float *vel_out)
+{
+	uint i = get_global_id(0);
+	if (i >= n)
+		return;
+	thaw_f3_store(vel_out, i,
+		      thaw_f3_add(thaw_f3_load(vel, i), thaw_f3_scale(thaw_f3_load(acc, i), dt)));
+}
+
+/* Viscosity, Eq. 3.14, contact, gravity: WCSPH's forces with prho2 = 0. */
+__kernel void water_dfsph_force(struct thaw_water_k k, uint n, __global const float *pos,
+				__global const float *vel, __global const uint *pvq,
+				__global const float *density, __global const float *prho2,
+				__global const uint *cell_start, __global const int *cell,
+				__global const uchar *alive, __global float *acc)
+{
+	uint i = get_global_id(0);
+	if (i >= n)
+		return;
+	thaw_f3_store(acc, i,
+		      thaw_water_force_acc(&k, i, pos, vel, pvq, density, prho2, cell_start, cell,
+					   alive));
+}
+
+/* The move: the velocities after the density solve, its accelerations
+ * (vel_out may be vel). */
+__kernel void water_dfsph_advance(struct thaw_water_k k, uint n, __global const float *pos,
+				  __global const float *vel, __global const float *acc,
+				  __global float *pos_out, __global float *vel_out)
+{
+	uint i = get_global_id(0);
+	if (i >= n)
+		return;
+	thaw_water_advance(&k, i, thaw_f3_load(pos, i), thaw_f3_load(vel, i), thaw_f3_load(acc, i),
+			   pos_out, vel_out);
 }

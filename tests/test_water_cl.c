@@ -3,7 +3,9 @@
  * block with holes, removed particles, wet faces and particles dropped on
  * it, over 40 calls on the thermal stage's buffers; water alone (a small
  * dam break) over 20 calls; and both with capped substeps, so that drops
- * coast.
+ * coast.  Each case runs with both pressure solvers, WCSPH and DFSPH
+ * (water.solver = dfsph: its Jacobi iterations and the warm starts must
+ * agree too).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -14,6 +16,7 @@
 #include "thaw/water.h"
 
 #include "../src/water/water_fixture.h"
+#include "../src/water/water_priv.h"
 
 #define H     0.01f /* m */
 #define CALLS 40
@@ -33,6 +36,18 @@
 #define POS_TOL_FIRST_CALL (40.0 * 0x1p-20)
 
 static unsigned seed = 777u;
+static enum thaw_water_solver solver; /* the cases' pressure solver */
+static const char *const solver_name[] = {"wcsph", "dfsph"};
+
+/* DFSPH's warm starts (pi dt^2, pi_v dt) are state: equal bit for bit. */
+static int same_warm_starts(const struct thaw_water *a, const struct thaw_water *b)
+{
+	if (solver != THAW_WATER_DFSPH)
+		return 1;
+	return a->count == b->count && a->dfsph_dt == b->dfsph_dt &&
+	       memcmp(a->work->pi, b->work->pi, a->count * 4) == 0 &&
+	       memcmp(a->work->pi_v, b->work->pi_v, a->count * 4) == 0;
+}
 
 static struct thaw_ice *make_ice(void)
 {
@@ -89,8 +104,9 @@ static void test_ice(struct thaw_cl *cl, int ieee)
 	struct thaw_water *wa = NULL, *wb = NULL;
 	struct thaw_thermal_cl *tc = NULL;
 	struct thaw_water_cl *wc = NULL;
-	CHECK_OK(thaw_water_create(ia, NULL, &wa, &err));
-	CHECK_OK(thaw_water_create(ib, NULL, &wb, &err));
+	struct thaw_water_params prm = {.solver = solver};
+	CHECK_OK(thaw_water_create(ia, &prm, &wa, &err));
+	CHECK_OK(thaw_water_create(ib, &prm, &wb, &err));
 	if (!wa || !wb)
 		return;
 	drop_particles(wa);
@@ -106,6 +122,7 @@ static void test_ice(struct thaw_cl *cl, int ieee)
 		CHECK_OK(thaw_water_cl_step(wc, DT, &sb, &err));
 		CHECK(sa.substeps == sb.substeps);
 		if (ieee || c == 0) {
+			CHECK(sa.iterations == sb.iterations && sa.iterations_v == sb.iterations_v);
 			CHECK(sa.particles == sb.particles);
 			CHECK(sa.created == sb.created && sa.absorbed == sb.absorbed);
 		}
@@ -132,6 +149,7 @@ static void test_ice(struct thaw_cl *cl, int ieee)
 		CHECK(memcmp(ia->water, ib->water, ia->count * sizeof(float)) == 0);
 		CHECK(wa->count == wb->count && memcmp(wa->vq, wb->vq, wa->count * 4) == 0);
 		CHECK(max_pos_diff(wa, wb) <= POS_TOL_IEEE);
+		CHECK(same_warm_starts(wa, wb));
 	}
 	uint32_t n = 0;
 	cl_mem spheres = thaw_water_cl_spheres(wc, &n);
@@ -148,8 +166,8 @@ static void test_ice(struct thaw_cl *cl, int ieee)
 		free(s);
 		free(r);
 	}
-	fprintf(stderr, "ice: %u particles (C) / %u (CL), max position difference %.3g m\n",
-		wa->count, wb->count, max_pos_diff(wa, wb));
+	fprintf(stderr, "%s, ice: %u particles (C) / %u (CL), max position difference %.3g m\n",
+		solver_name[solver], wa->count, wb->count, max_pos_diff(wa, wb));
 	thaw_water_cl_destroy(wc);
 	thaw_thermal_cl_destroy(tc);
 	thaw_water_free(wa);
@@ -166,7 +184,8 @@ static struct thaw_water *make_dam(float xmax)
 	struct thaw_error err = {0};
 	float dx = 0.005f;
 	struct thaw_water *w = NULL;
-	struct thaw_water_params p = {.particle_volume = dx * dx * dx,
+	struct thaw_water_params p = {.solver = solver,
+				      .particle_volume = dx * dx * dx,
 				      .bounds_max = {xmax, 0.06f, 0.02f}};
 	CHECK_OK(thaw_water_create(NULL, &p, &w, &err));
 	float lo[3] = {0, 0, 0}, *pos = calloc(3 * 8 * 8 * 4, sizeof(float));
@@ -186,8 +205,12 @@ static void test_water_alone(struct thaw_cl *cl, int ieee, float xmax)
 	if (!wc)
 		return;
 	for (int c = 0; c < 20; c++) {
-		CHECK_OK(thaw_water_step_ref(NULL, wa, DT, NULL, &err));
-		CHECK_OK(thaw_water_cl_step(wc, DT, NULL, &err));
+		struct thaw_water_stats sa, sb;
+		CHECK_OK(thaw_water_step_ref(NULL, wa, DT, &sa, &err));
+		CHECK_OK(thaw_water_cl_step(wc, DT, &sb, &err));
+		if (ieee || c == 0)
+			CHECK(sa.substeps == sb.substeps && sa.iterations == sb.iterations &&
+			      sa.iterations_v == sb.iterations_v);
 		if (c == 0) {
 			CHECK_OK(thaw_water_cl_read(wc, wb, &err));
 			CHECK(max_pos_diff(wa, wb) <= (ieee ? POS_TOL_IEEE : POS_TOL_FIRST_CALL));
@@ -195,9 +218,9 @@ static void test_water_alone(struct thaw_cl *cl, int ieee, float xmax)
 	}
 	CHECK_OK(thaw_water_cl_read(wc, wb, &err));
 	if (ieee)
-		CHECK(max_pos_diff(wa, wb) <= POS_TOL_IEEE);
-	fprintf(stderr, "water alone in %g m: max position difference %.3g m\n", xmax,
-		max_pos_diff(wa, wb));
+		CHECK(max_pos_diff(wa, wb) <= POS_TOL_IEEE && same_warm_starts(wa, wb));
+	fprintf(stderr, "%s, water alone in %g m: max position difference %.3g m\n",
+		solver_name[solver], xmax, max_pos_diff(wa, wb));
 	thaw_water_cl_destroy(wc);
 	thaw_water_free(wa);
 	thaw_water_free(wb);
@@ -216,7 +239,7 @@ static void test_coast(struct thaw_cl *cl, int ieee)
 	struct thaw_water *wa = NULL, *wb = NULL;
 	struct thaw_thermal_cl *tc = NULL;
 	struct thaw_water_cl *wc = NULL;
-	struct thaw_water_params p = {.max_substeps = 4};
+	struct thaw_water_params p = {.solver = solver, .max_substeps = 4};
 	CHECK_OK(thaw_water_create(ia, &p, &wa, &err));
 	CHECK_OK(thaw_water_create(ib, &p, &wb, &err));
 	if (!wa || !wb)
@@ -259,13 +282,14 @@ static void test_coast(struct thaw_cl *cl, int ieee)
 		CHECK(wa->count == wb->count && memcmp(wa->vq, wb->vq, wa->count * 4) == 0);
 		CHECK(memcmp(wa->vel, wb->vel, wa->count * 12) == 0);
 		CHECK(max_pos_diff(wa, wb) <= POS_TOL_IEEE);
+		CHECK(same_warm_starts(wa, wb));
 	}
 	/* the case is not empty: drops did coast, over several rounds */
 	CHECK(coasted > 0 && rounds > 30);
 	fprintf(stderr,
-		"coast, ice: %u coastings in %d rounds over 30 calls, %u particles, max "
+		"%s, coast, ice: %u coastings in %d rounds over 30 calls, %u particles, max "
 		"position difference %.3g m\n",
-		coasted, rounds, wa->count, max_pos_diff(wa, wb));
+		solver_name[solver], coasted, rounds, wa->count, max_pos_diff(wa, wb));
 	thaw_water_cl_destroy(wc);
 	thaw_thermal_cl_destroy(tc);
 	thaw_water_free(wa);
@@ -274,7 +298,8 @@ static void test_coast(struct thaw_cl *cl, int ieee)
 	fixture_ice_free(ib);
 
 	/* the dam's box with 16 drops above the water, 1 substep a call */
-	p = (struct thaw_water_params){.particle_volume = 0.005f * 0.005f * 0.005f,
+	p = (struct thaw_water_params){.solver = solver,
+				       .particle_volume = 0.005f * 0.005f * 0.005f,
 				       .bounds_max = {0.1f, 0.06f, 0.02f},
 				       .sound_speed = 20.0f,
 				       .max_substeps = 1};
@@ -308,10 +333,61 @@ static void test_coast(struct thaw_cl *cl, int ieee)
 	CHECK_OK(thaw_water_cl_read(wc, wb, &err));
 	if (ieee)
 		CHECK(max_pos_diff(wa, wb) <= POS_TOL_IEEE &&
-		      memcmp(wa->vel, wb->vel, wa->count * 12) == 0);
+		      memcmp(wa->vel, wb->vel, wa->count * 12) == 0 && same_warm_starts(wa, wb));
 	CHECK(coasted > 0);
-	fprintf(stderr, "coast, air: %u coastings over 20 calls, max position difference %.3g m\n",
-		coasted, max_pos_diff(wa, wb));
+	fprintf(stderr,
+		"%s, coast, air: %u coastings over 20 calls, max position difference %.3g m\n",
+		solver_name[solver], coasted, max_pos_diff(wa, wb));
+	thaw_water_cl_destroy(wc);
+	thaw_water_free(wa);
+	thaw_water_free(wb);
+}
+
+/*
+ * DFSPH's neighbour lists outgrow their first size on both paths: 1152
+ * particles (more than the first 1024 slots) packed at 0.8 dx, so a
+ * particle has about twice the 64 neighbours the first stride holds; the
+ * paths redo the density pass with longer lists and must still agree.
+ */
+static void test_dfsph_lists(struct thaw_cl *cl, int ieee)
+{
+	struct thaw_error err = {0};
+	float dx = 0.005f;
+	struct thaw_water_params p = {.solver = THAW_WATER_DFSPH,
+				      .particle_volume = dx * dx * dx,
+				      .bounds_max = {0.08f, 0.08f, 0.08f}};
+	struct thaw_water *wa = NULL, *wb = NULL;
+	struct thaw_water_cl *wc = NULL;
+	CHECK_OK(thaw_water_create(NULL, &p, &wa, &err));
+	CHECK_OK(thaw_water_create(NULL, &p, &wb, &err));
+	if (!wa || !wb)
+		return;
+	float lo[3] = {0.01f, 0, 0.01f}, *pos = calloc(3 * 12 * 8 * 12, sizeof(float));
+	int counts[3] = {12, 8, 12};
+	uint32_t n = fixture_water_box(lo, counts, 0.8f * dx, pos);
+	CHECK_OK(thaw_water_add(wa, n, pos, NULL, NULL, &err));
+	CHECK_OK(thaw_water_add(wb, n, pos, NULL, NULL, &err));
+	free(pos);
+	CHECK_OK(thaw_water_cl_create(cl, NULL, NULL, wb, &wc, &err));
+	if (!wc)
+		return;
+	for (int c = 0; c < 4; c++) {
+		struct thaw_water_stats sa, sb;
+		CHECK_OK(thaw_water_step_ref(NULL, wa, DT, &sa, &err));
+		CHECK_OK(thaw_water_cl_step(wc, DT, &sb, &err));
+		if (ieee || c == 0)
+			CHECK(sa.substeps == sb.substeps && sa.iterations == sb.iterations &&
+			      sa.iterations_v == sb.iterations_v);
+	}
+	CHECK_OK(thaw_water_cl_read(wc, wb, &err));
+	/* the case is not empty: the C twin's lists grew both ways */
+	CHECK(wa->work->stride > 64 && wa->work->list_slots > 1024);
+	if (ieee)
+		CHECK(max_pos_diff(wa, wb) <= POS_TOL_IEEE && same_warm_starts(wa, wb));
+	fprintf(stderr,
+		"dfsph, lists grown to %u entries for %u slots: %u particles, max position "
+		"difference %.3g m\n",
+		wa->work->stride, wa->work->list_slots, wa->count, max_pos_diff(wa, wb));
 	thaw_water_cl_destroy(wc);
 	thaw_water_free(wa);
 	thaw_water_free(wb);
@@ -325,10 +401,15 @@ int main(void)
 	int ieee = ieee_device(cl);
 	fprintf(stderr, "%s, correctly rounded divide/sqrt: %s\n", thaw_cl_describe(cl),
 		ieee ? "yes" : "no");
-	test_ice(cl, ieee);
-	test_water_alone(cl, ieee, 0.1f);
-	test_water_alone(cl, ieee, 20.0f);
-	test_coast(cl, ieee);
+	for (int s = THAW_WATER_WCSPH; s <= THAW_WATER_DFSPH; s++) {
+		solver = (enum thaw_water_solver)s;
+		test_ice(cl, ieee);
+		test_water_alone(cl, ieee, 0.1f);
+		test_water_alone(cl, ieee, 20.0f);
+		test_coast(cl, ieee);
+	}
+	solver = THAW_WATER_DFSPH;
+	test_dfsph_lists(cl, ieee);
 	thaw_water_cl_destroy(NULL);
 	thaw_cl_destroy(cl);
 	return thaw_test_done();

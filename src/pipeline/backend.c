@@ -425,20 +425,6 @@ enum thaw_status run_open_backends(struct run *r, enum thaw_device device, enum 
 	if (st)
 		return st;
 	r->tracer_ops = r->tracer ? &tracer_gl : r->cpu_tracer ? &tracer_cpu : &tracer_ref;
-	/* DFSPH has no OpenCL path yet: auto runs the physics on the C twins,
-	 * cl refuses (docs/water.md, DFSPH) */
-	if (r->scene->water.enabled && r->scene->water.solver == THAW_WATER_DFSPH) {
-		if (device == THAW_DEVICE_CL) {
-			thaw_error_set(
-				err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
-				"dfsph has no OpenCL path yet: run it with --device auto or ref");
-			run_blame(err, r->scene, "water.solver");
-			return THAW_ERR_USAGE;
-		}
-		if (device == THAW_DEVICE_AUTO)
-			thaw_log_verbose("water.solver = dfsph: the physics runs on the C twins");
-		device = THAW_DEVICE_REF;
-	}
 	if (device != THAW_DEVICE_REF) {
 		/* AUTO takes OpenCL where a platform exists and the C twins
 		 * otherwise; CL insists.  Any other CL failure is an error. */

@@ -29,6 +29,17 @@ enum water_kernel {
 	K_FORCE,
 	K_SPHERES,
 	K_COAST,
+	K_DF_FOLLOW,
+	K_DF_DENSITY,
+	K_DF_SOURCE,
+	K_DF_ACCEL,
+	K_DF_RELAX,
+	K_DF_SUM,
+	K_DF_SPEED2,
+	K_DF_SCALE,
+	K_DF_KICK,
+	K_DF_FORCE,
+	K_DF_ADVANCE,
 	K_COUNT
 };
 
@@ -47,6 +58,30 @@ static const char *const kernel_names[K_COUNT] = {
 	[K_FORCE] = "water_force",
 	[K_SPHERES] = "water_spheres",
 	[K_COAST] = "water_coast",
+	[K_DF_FOLLOW] = "water_dfsph_follow",
+	[K_DF_DENSITY] = "water_dfsph_density",
+	[K_DF_SOURCE] = "water_dfsph_source",
+	[K_DF_ACCEL] = "water_dfsph_accel",
+	[K_DF_RELAX] = "water_dfsph_relax",
+	[K_DF_SUM] = "water_dfsph_sum",
+	[K_DF_SPEED2] = "water_dfsph_speed2",
+	[K_DF_SCALE] = "water_dfsph_scale",
+	[K_DF_KICK] = "water_dfsph_kick",
+	[K_DF_FORCE] = "water_dfsph_force",
+	[K_DF_ADVANCE] = "water_dfsph_advance",
+};
+
+/* DFSPH's buffers (NULL with WCSPH), as struct thaw_water_work's: the
+ * factor, neighbour counts, accelerations, the warm starts pi and pi_v
+ * (and the copies follow_sort gathers into), sources, errors, the
+ * reductions' partials, the longest list, and the lists of `stride`
+ * entries for `list_slots` slots. */
+struct water_cl_dfsph {
+	cl_mem factor, nbrs, acc, acc_np, pi, pi_v, pi2, pi_v2, src, err, partial, longest;
+	cl_mem list_n, lj, lme, lmh, lb;
+	cl_uint stride, list_slots;
+	float *host_partial; /* the partials read back */
+	int sorted;	     /* this call's steps ran a sort (cl_settle reads the count) */
 };
 
 struct thaw_water_cl {
@@ -63,7 +98,8 @@ struct thaw_water_cl {
 	cl_mem key, sorted, cell_start, fill, density, prho2, counter, spheres;
 	cl_mem coast_counter;	   /* THAW_WATER_COAST_MOVES, _COASTED */
 	struct thaw_cl_scan *scan; /* of cell_start */
-	struct thaw_water shadow;  /* params and counters; no arrays */
+	struct water_cl_dfsph df;
+	struct thaw_water shadow; /* params and counters; no arrays */
 	struct thaw_water_k base;
 };
 
@@ -85,6 +121,13 @@ void thaw_water_cl_destroy(struct thaw_water_cl *wc)
 		       &wc->claim,   &wc->coast_counter};
 	for (size_t i = 0; i < sizeof(m) / sizeof(m[0]); i++)
 		release(m[i]);
+	struct water_cl_dfsph *df = &wc->df;
+	cl_mem *dm[] = {&df->factor, &df->nbrs,	 &df->acc, &df->acc_np, &df->pi,      &df->pi_v,
+			&df->pi2,    &df->pi_v2, &df->src, &df->err,	&df->partial, &df->longest,
+			&df->list_n, &df->lj,	 &df->lme, &df->lmh,	&df->lb};
+	for (size_t i = 0; i < sizeof(dm) / sizeof(dm[0]); i++)
+		release(dm[i]);
+	free(df->host_partial);
 	for (int c = 0; c < 2; c++) {
 		release(&wc->pos[c]);
 		release(&wc->vel[c]);
@@ -153,6 +196,71 @@ static enum thaw_status make_buffers(struct thaw_water_cl *wc, const struct thaw
 	return thaw_cl_scan_create(wc->cl, nc, &wc->scan, err);
 }
 
+/* DFSPH's lists for slots particles of stride entries (the old ones
+ * dropped, as water_dfsph_lists_grow does); THAW_ERR_NOMEM when they do
+ * not fit. */
+static enum thaw_status dfsph_lists(struct thaw_water_cl *wc, cl_uint slots, cl_uint stride,
+				    struct thaw_error *err)
+{
+	struct water_cl_dfsph *df = &wc->df;
+	size_t entries = (size_t)slots * stride;
+	release(&df->lj);
+	release(&df->lme);
+	release(&df->lmh);
+	df->stride = df->list_slots = 0;
+	struct thaw_error e = {0};
+	if (buffer(wc, entries * 4, NULL, &df->lj, &e) ||
+	    buffer(wc, entries * 12, NULL, &df->lme, &e) ||
+	    buffer(wc, entries * 12, NULL, &df->lmh, &e))
+		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL,
+				      "water: out of device memory for DFSPH's neighbour lists "
+				      "(%u particles, %u neighbours each: %s)",
+				      slots, stride, e.message);
+	df->stride = stride;
+	df->list_slots = slots;
+	thaw_log_verbose("water: DFSPH neighbour lists (CL) for %u particles, %u entries each "
+			 "(%.3g MB)",
+			 slots, stride, (double)entries * 28.0 / 1e6);
+	return THAW_OK;
+}
+
+/* DFSPH's buffers, the warm starts from the host (a resumed run's). */
+static enum thaw_status dfsph_buffers(struct thaw_water_cl *wc, const struct thaw_water *w,
+				      struct thaw_error *err)
+{
+	size_t cap = w->capacity;
+	const struct thaw_water_work *wk = w->work;
+	struct water_cl_dfsph *df = &wc->df;
+	struct {
+		size_t size;
+		const void *host;
+		cl_mem *out;
+	} b[] = {
+		{cap * 4, NULL, &df->factor},
+		{cap * 4, NULL, &df->nbrs},
+		{cap * 12, NULL, &df->acc},
+		{cap * 12, NULL, &df->acc_np},
+		{cap * 4, wk->pi, &df->pi},
+		{cap * 4, wk->pi_v, &df->pi_v},
+		{cap * 4, NULL, &df->pi2},
+		{cap * 4, NULL, &df->pi_v2},
+		{cap * 4, NULL, &df->src},
+		{cap * 4, NULL, &df->err},
+		{(cap / THAW_WATER_DFSPH_CHUNK + 1) * 4, NULL, &df->partial},
+		{4, NULL, &df->longest},
+		{cap * 4, NULL, &df->list_n},
+		{cap * 24, NULL, &df->lb},
+	};
+	enum thaw_status rc;
+	for (size_t i = 0; i < sizeof(b) / sizeof(b[0]); i++)
+		if ((rc = buffer(wc, b[i].size, b[i].host, b[i].out, err)))
+			return rc;
+	if (!(df->host_partial = calloc(cap / THAW_WATER_DFSPH_CHUNK + 1, sizeof(float))))
+		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+	/* the C twin's first lists (water.c) */
+	return dfsph_lists(wc, 1024, 64, err);
+}
+
 /* Without ice the kernels still need valid buffers behind cell and alive. */
 static enum thaw_status stand_in_ice(struct thaw_water_cl *wc, struct thaw_error *err)
 {
@@ -186,11 +294,6 @@ enum thaw_status thaw_water_cl_create(struct thaw_cl *cl, const struct thaw_ice 
 		return thaw_error_set(
 			err, THAW_ERR_USAGE, NULL, 0, 0, NULL,
 			"water: need a CL context, a state and, with ice, its buffers");
-	/* DFSPH runs on the C twin only so far (docs/water.md, DFSPH) */
-	if (w->params.solver == THAW_WATER_DFSPH)
-		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "solver",
-				      "water: solver dfsph has no OpenCL path yet; run the "
-				      "physics on the C twins (--device ref)");
 	struct thaw_water_cl *wc = calloc(1, sizeof(*wc));
 	if (!wc)
 		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
@@ -208,7 +311,8 @@ enum thaw_status thaw_water_cl_create(struct thaw_cl *cl, const struct thaw_ice 
 		wc->ib = *ib;
 	else if ((rc = stand_in_ice(wc, err)))
 		goto err_wc;
-	if ((rc = make_buffers(wc, w, err)))
+	if ((rc = make_buffers(wc, w, err)) ||
+	    (w->params.solver == THAW_WATER_DFSPH && (rc = dfsph_buffers(wc, w, err))))
 		goto err_wc;
 	/* Bit-for-bit agreement with the C twin needs IEEE divide and sqrt. */
 	const char *opts =
@@ -411,6 +515,237 @@ static enum thaw_status coast(struct thaw_water_cl *wc, const struct thaw_water_
 	return THAW_OK;
 }
 
+/*
+ * DFSPH (src/water/water_dfsph.c's steps, kernel for loop): the host knows
+ * the live count from one read a step, with the longest list's, and reads
+ * each reduction's partials, which it adds in order as the C twin does;
+ * everything else is enqueued blind.  The sorts run over the call's slots,
+ * as the WCSPH substeps' do: each marks the slots it freed empty for the
+ * next one.
+ */
+static enum thaw_status read_partials(struct thaw_water_cl *wc, cl_uint chunks, float *out,
+				      struct thaw_error *err)
+{
+	cl_int rc = clEnqueueReadBuffer(thaw_cl_queue(wc->cl), wc->df.partial, CL_TRUE, 0,
+					(size_t)chunks * 4, out, 0, NULL, NULL);
+	return thaw_cl_check(rc, "clEnqueueReadBuffer (water DFSPH partials)", err);
+}
+
+static cl_uint chunks_of(cl_uint n)
+{
+	return (n + THAW_WATER_DFSPH_CHUNK - 1) / THAW_WATER_DFSPH_CHUNK;
+}
+
+/* The warm starts follow the sort; density, factors and lists for the
+ * particles the sort left (*n gets their count), the lists' stride grown
+ * to the longest (a pass again, as density_lists does). */
+static enum thaw_status dfsph_density(struct thaw_water_cl *wc, const struct thaw_water_k *k,
+				      cl_uint before, cl_uint *n, struct thaw_error *err)
+{
+	struct water_cl_dfsph *df = &wc->df;
+	const struct thaw_ice_buffers *b = &wc->ib;
+	cl_command_queue q = thaw_cl_queue(wc->cl);
+	enum thaw_status rc;
+	cl_int cr;
+	if ((rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_FOLLOW], before, err, THAW_CL_ARG(*k),
+				 THAW_CL_ARG(before), THAW_CL_ARG(wc->cell_start),
+				 THAW_CL_ARG(wc->sorted), THAW_CL_ARG(df->pi),
+				 THAW_CL_ARG(df->pi_v), THAW_CL_ARG(df->pi2),
+				 THAW_CL_ARG(df->pi_v2))))
+		return rc;
+	if (before && ((cr = clEnqueueCopyBuffer(q, df->pi2, df->pi, 0, 0, (size_t)before * 4, 0,
+						 NULL, NULL)) ||
+		       (cr = clEnqueueCopyBuffer(q, df->pi_v2, df->pi_v, 0, 0, (size_t)before * 4,
+						 0, NULL, NULL))))
+		return thaw_cl_check(cr, "clEnqueueCopyBuffer (water DFSPH)", err);
+	/* lists for every slot the sort may have left (the C twin sizes
+	 * them by the live count; the lists' size changes no result) */
+	cl_uint cap = wc->shadow.capacity;
+	if (before > df->list_slots &&
+	    (rc = dfsph_lists(wc, before + before / 4 < cap ? before + before / 4 : cap, df->stride,
+			      err)))
+		return rc;
+	for (;;) {
+		cl_uint live = 0, longest = 0;
+		if ((rc = fill_uint(wc, df->longest, 0, 1, err)) ||
+		    (rc = THAW_CL_LAUNCH(
+			     wc->cl, wc->kern[K_DF_DENSITY], before, err, THAW_CL_ARG(*k),
+			     THAW_CL_ARG(df->stride), THAW_CL_ARG(wc->pos[wc->pi]),
+			     THAW_CL_ARG(wc->pvq[wc->qi]), THAW_CL_ARG(wc->cell_start),
+			     THAW_CL_ARG(b->cell), THAW_CL_ARG(b->alive), THAW_CL_ARG(wc->density),
+			     THAW_CL_ARG(df->factor), THAW_CL_ARG(df->nbrs),
+			     THAW_CL_ARG(df->list_n), THAW_CL_ARG(df->lj), THAW_CL_ARG(df->lme),
+			     THAW_CL_ARG(df->lmh), THAW_CL_ARG(df->lb), THAW_CL_ARG(df->longest))))
+			return rc;
+		cr = clEnqueueReadBuffer(q, wc->cell_start, CL_FALSE, (size_t)k->nbuckets * 4, 4,
+					 &live, 0, NULL, NULL);
+		if (cr == CL_SUCCESS)
+			cr = clEnqueueReadBuffer(q, df->longest, CL_TRUE, 0, 4, &longest, 0, NULL,
+						 NULL);
+		if (cr != CL_SUCCESS) {
+			clFinish(q);
+			return thaw_cl_check(cr, "clEnqueueReadBuffer (water DFSPH count)", err);
+		}
+		*n = live;
+		if (longest <= df->stride)
+			return THAW_OK;
+		if ((rc = dfsph_lists(wc, df->list_slots, longest + longest / 4, err)))
+			return rc;
+	}
+}
+
+/* One solve (water_dfsph.c's solve) on the velocities vel. */
+static enum thaw_status dfsph_solve(struct thaw_water_cl *wc, const struct thaw_water_k *k,
+				    cl_uint n, cl_mem vel, int divergence, int *iterations,
+				    struct thaw_error *err)
+{
+	struct water_cl_dfsph *df = &wc->df;
+	const struct thaw_water *w = &wc->shadow;
+	cl_mem pi = divergence ? df->pi_v : df->pi;
+	float scale = divergence ? k->dt : k->dt * k->dt;
+	float eta = divergence ? w->params.divergence_error * k->rho0 / k->dt
+			       : w->params.density_error * k->rho0;
+	cl_uint chunks = chunks_of(n), S = df->stride;
+	cl_int dv = divergence;
+	enum thaw_status rc;
+	float *partial = df->host_partial;
+	rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_SOURCE], n, err, THAW_CL_ARG(*k), THAW_CL_ARG(n),
+			    THAW_CL_ARG(dv), THAW_CL_ARG(S), THAW_CL_ARG(vel),
+			    THAW_CL_ARG(wc->density), THAW_CL_ARG(df->nbrs),
+			    THAW_CL_ARG(df->list_n), THAW_CL_ARG(df->lj), THAW_CL_ARG(df->lmh),
+			    THAW_CL_ARG(df->lb), THAW_CL_ARG(df->src), THAW_CL_ARG(pi));
+	int it = 0;
+	float e = 0.0f;
+	while (!rc) {
+		if ((rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_ACCEL], n, err, THAW_CL_ARG(n),
+					 THAW_CL_ARG(S), THAW_CL_ARG(pi), THAW_CL_ARG(df->list_n),
+					 THAW_CL_ARG(df->lj), THAW_CL_ARG(df->lme),
+					 THAW_CL_ARG(df->lb), THAW_CL_ARG(df->acc))) ||
+		    (rc = THAW_CL_LAUNCH(
+			     wc->cl, wc->kern[K_DF_RELAX], n, err, THAW_CL_ARG(*k), THAW_CL_ARG(n),
+			     THAW_CL_ARG(dv), THAW_CL_ARG(S), THAW_CL_ARG(df->acc),
+			     THAW_CL_ARG(df->src), THAW_CL_ARG(df->factor), THAW_CL_ARG(df->nbrs),
+			     THAW_CL_ARG(df->list_n), THAW_CL_ARG(df->lj), THAW_CL_ARG(df->lmh),
+			     THAW_CL_ARG(df->lb), THAW_CL_ARG(pi), THAW_CL_ARG(df->err))) ||
+		    (rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_SUM], chunks, err,
+					 THAW_CL_ARG(chunks), THAW_CL_ARG(n), THAW_CL_ARG(df->err),
+					 THAW_CL_ARG(df->partial))) ||
+		    (rc = read_partials(wc, chunks, partial, err)))
+			break;
+		/* mean_error's sum, in the same order */
+		float s = 0.0f;
+		for (cl_uint c = 0; c < chunks; c++)
+			s += partial[c];
+		e = n ? s / (float)n : 0.0f;
+		it++;
+		if (!((it < THAW_WATER_DFSPH_MIN_ITERATIONS || e > eta) &&
+		      it < w->params.max_iterations))
+			break;
+	}
+	/* every acceleration from the final pi, then pi kept as pi scale */
+	if (rc ||
+	    (rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_ACCEL], n, err, THAW_CL_ARG(n),
+				 THAW_CL_ARG(S), THAW_CL_ARG(pi), THAW_CL_ARG(df->list_n),
+				 THAW_CL_ARG(df->lj), THAW_CL_ARG(df->lme), THAW_CL_ARG(df->lb),
+				 THAW_CL_ARG(df->acc))) ||
+	    (rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_SCALE], n, err, THAW_CL_ARG(n),
+				 THAW_CL_ARG(scale), THAW_CL_ARG(pi))))
+		return rc;
+	*iterations += it;
+	return THAW_OK;
+}
+
+/* The CFL's speed: the partials' max, in order (max_speed2). */
+static enum thaw_status dfsph_speed2(struct thaw_water_cl *wc, cl_uint n, float dt, float *v2,
+				     struct thaw_error *err)
+{
+	cl_uint chunks = chunks_of(n);
+	float *partial = wc->df.host_partial;
+	enum thaw_status rc;
+	if (!(rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_SPEED2], chunks, err, THAW_CL_ARG(chunks),
+				  THAW_CL_ARG(n), THAW_CL_ARG(dt), THAW_CL_ARG(wc->vel[wc->pi]),
+				  THAW_CL_ARG(wc->df.acc_np), THAW_CL_ARG(wc->df.partial))) &&
+	    !(rc = read_partials(wc, chunks, partial, err))) {
+		float s = 0.0f;
+		for (cl_uint c = 0; c < chunks; c++)
+			s = fmaxf(s, partial[c]);
+		*v2 = s;
+	}
+	return rc;
+}
+
+static enum thaw_status kick(struct thaw_water_cl *wc, cl_uint n, float dt, cl_mem vel, cl_mem acc,
+			     cl_mem out, struct thaw_error *err)
+{
+	return THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_KICK], n, err, THAW_CL_ARG(n), THAW_CL_ARG(dt),
+			      THAW_CL_ARG(vel), THAW_CL_ARG(acc), THAW_CL_ARG(out));
+}
+
+enum thaw_status water_cl_dfsph(struct thaw_water_cl *wc, const struct thaw_water_k *k0,
+				float dt_call, int max_steps, struct water_dfsph_run *run,
+				struct thaw_error *err)
+{
+	struct water_cl_dfsph *df = &wc->df;
+	const struct thaw_ice_buffers *b = &wc->ib;
+	struct thaw_water_k k = *k0;
+	cl_uint slots = wc->shadow.count, n = slots;
+	double left = dt_call;
+	float dt_prev = run->dt_prev > 0.0f ? run->dt_prev : wc->shadow.dt_max;
+	enum thaw_status rc;
+	df->sorted = 0;
+	while (left > 1e-6 * dt_call && run->steps < max_steps) {
+		cl_uint before = n;
+		if ((rc = sort_particles(wc, &k, slots, err)))
+			return rc;
+		df->sorted = 1;
+		if ((rc = dfsph_density(wc, &k, before, &n, err)))
+			return rc;
+		if (!n) {
+			run->time += left;
+			break;
+		}
+		/* the divergence-free solve, at the step the velocities came from */
+		k.dt = dt_prev;
+		cl_mem vel = wc->vel[wc->pi], vel2 = wc->vel[1 - wc->pi];
+		if ((rc = dfsph_solve(wc, &k, n, vel, 1, &run->iterations_v, err)) ||
+		    (rc = kick(wc, n, k.dt, vel, df->acc, vel, err)))
+			return rc;
+		/* viscosity, Eq. 3.14, contact, gravity: WCSPH's with no pressure */
+		static const float zero = 0.0f;
+		cl_int cr = clEnqueueFillBuffer(thaw_cl_queue(wc->cl), wc->prho2, &zero,
+						sizeof(zero), 0, (size_t)n * 4, 0, NULL, NULL);
+		if ((rc = thaw_cl_check(cr, "clEnqueueFillBuffer (water DFSPH)", err)) ||
+		    (rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_FORCE], n, err, THAW_CL_ARG(k),
+					 THAW_CL_ARG(n), THAW_CL_ARG(wc->pos[wc->pi]),
+					 THAW_CL_ARG(vel), THAW_CL_ARG(wc->pvq[wc->qi]),
+					 THAW_CL_ARG(wc->density), THAW_CL_ARG(wc->prho2),
+					 THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(b->cell),
+					 THAW_CL_ARG(b->alive), THAW_CL_ARG(df->acc_np))))
+			return rc;
+		float v2 = 0.0f;
+		if ((rc = dfsph_speed2(wc, n, dt_prev, &v2, err)))
+			return rc;
+		k.dt = water_dfsph_dt(&wc->shadow, v2, left, max_steps - run->steps);
+		/* the other copy of vel holds v*, and the move writes both
+		 * copies' other halves (the C twin: vel2, pos2) */
+		int pj = 1 - wc->pi;
+		if ((rc = kick(wc, n, k.dt, vel, df->acc_np, vel2, err)) ||
+		    (rc = dfsph_solve(wc, &k, n, vel2, 0, &run->iterations, err)) ||
+		    (rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_ADVANCE], n, err, THAW_CL_ARG(k),
+					 THAW_CL_ARG(n), THAW_CL_ARG(wc->pos[wc->pi]),
+					 THAW_CL_ARG(vel2), THAW_CL_ARG(df->acc),
+					 THAW_CL_ARG(wc->pos[pj]), THAW_CL_ARG(vel2))))
+			return rc;
+		wc->pi = pj;
+		dt_prev = k.dt;
+		left -= k.dt;
+		run->time += k.dt;
+		run->steps++;
+	}
+	run->dt_prev = dt_prev;
+	return THAW_OK;
+}
+
 const struct thaw_water_k *water_cl_base(const struct thaw_water_cl *wc)
 {
 	return &wc->base;
@@ -462,13 +797,20 @@ static enum thaw_status cl_settle(void *be, const struct thaw_water_k *k, uint32
 	if ((rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_SPHERES], n, err, THAW_CL_ARG(*k),
 				 THAW_CL_ARG(n), THAW_CL_ARG(wc->pos[wc->pi]),
 				 THAW_CL_ARG(wc->pvq[wc->qi]), THAW_CL_ARG(wc->spheres))) ||
-	    (substeps && (rc = read_uint(wc, wc->cell_start, k->nbuckets, &count, err))))
+	    ((substeps || wc->df.sorted) &&
+	     (rc = read_uint(wc, wc->cell_start, k->nbuckets, &count, err))))
 		return rc;
 	*live = count;
 	return THAW_OK;
 }
 
-static const struct water_ops cl_ops = {cl_virtual, cl_sph, cl_coast, cl_settle, NULL, 0};
+static enum thaw_status cl_dfsph(void *be, const struct thaw_water_k *k, float dt, int max_steps,
+				 struct water_dfsph_run *run, struct thaw_error *err)
+{
+	return water_cl_dfsph(be, k, dt, max_steps, run, err);
+}
+
+static const struct water_ops cl_ops = {cl_virtual, cl_sph, cl_coast, cl_settle, cl_dfsph, 0};
 
 enum thaw_status thaw_water_cl_step(struct thaw_water_cl *wc, float dt,
 				    struct thaw_water_stats *stats, struct thaw_error *err)
@@ -501,6 +843,10 @@ enum thaw_status thaw_water_cl_read(struct thaw_water_cl *wc, struct thaw_water 
 		/* the next call's births look up free spots in the last sort's
 		 * grid: a resumed run needs it (src/water/water_state.c) */
 		{wc->cell_start, (size_t)water_grid_slots(&wc->base) * 4, w->work->cell_start},
+		/* DFSPH's warm starts (pi dt^2, pi_v dt), which a state file
+		 * keeps */
+		{wc->df.pi, wc->df.pi ? n * 4 : 0, w->work->pi},
+		{wc->df.pi_v, wc->df.pi_v ? n * 4 : 0, w->work->pi_v},
 	};
 	size_t nr = sizeof(r) / sizeof(r[0]);
 	for (size_t i = 0; i < nr; i++) {
@@ -519,6 +865,7 @@ enum thaw_status thaw_water_cl_read(struct thaw_water_cl *wc, struct thaw_water 
 	w->count = wc->shadow.count;
 	w->calls = wc->shadow.calls;
 	w->grid_fit = wc->shadow.grid_fit;
+	w->dfsph_dt = wc->shadow.dfsph_dt;
 	return THAW_OK;
 }
 

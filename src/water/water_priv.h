@@ -170,4 +170,8 @@ enum thaw_status water_cl_sph(struct thaw_water_cl *wc, const struct thaw_water_
 			      struct water_timing *t, struct thaw_error *err);
 const struct thaw_water_k *water_cl_base(const struct thaw_water_cl *wc);
 
+/* CL path: a call's DFSPH steps, water_ref_dfsph's on the device. */
+enum thaw_status water_cl_dfsph(struct thaw_water_cl *wc, const struct thaw_water_k *k, float dt,
+				int max_steps, struct water_dfsph_run *run, struct thaw_error *err);
+
 #endif
