@@ -45,7 +45,7 @@ endforeach
 # (a failure under skip_is_failure), never 0 with the half dropped.
 skip_checked = ['scan_cl', 'thermal_cl', 'water_cl', 'surface_cl', 'bvh_cl', 'validation_conduction',
   'validation_air', 'validation_ablation', 'validation_energy', 'validation_extremes',
-  'validation_water_conservation', 'metaball_cl']
+  'validation_water_conservation', 'validation_water_conservation_dfsph', 'metaball_cl']
 skip_exes = []
 skip_paths = []
 foreach n : skip_checked

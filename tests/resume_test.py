@@ -5,7 +5,9 @@ resume_test.py THAW: tests/data/resume_scene.json (1000 ice particles, water,
 a heat source, 12 frames) runs once to the end on the C path (--device ref)
 and on OpenCL (--device cl, PoCL), then KILLS more times per device killed
 at seeded random moments and resumed with --resume, every other one killed
-again while it resumes, until it finishes.  The frames must then be the
+again while it resumes, until it finishes; and with water.solver = dfsph
+(its state holds DFSPH's last step and warm starts) once more and 3 kills
+per device.  The frames must then be the
 uninterrupted run's byte for byte, and so must every stats.jsonl line but
 for its wall-clock times (sph_ms and the ms object, which no two runs
 share).  Every other run writes its state every 3 frames (output.state_every),
@@ -100,35 +102,41 @@ def kill_at(cmd, seconds):
     p.wait()
 
 
-def kills(device, tmp, rng):
-    """The uninterrupted run, then KILLS killed and resumed ones; returns
-    the uninterrupted run's folder, or None when the device is missing."""
-    full = os.path.join(tmp, device + '-full')
+def kills(device, tmp, rng, kills=KILLS, solver=()):
+    """The uninterrupted run, then `kills` killed and resumed ones (with
+    solver: the --set that picks the water's solver); returns the
+    uninterrupted run's folder, or None when the device is missing."""
+    tag = device + ('-dfsph' if solver else '')
+    full = os.path.join(tmp, tag + '-full')
     t0 = time.monotonic()
-    r = run(args(device, '-o', full))
+    r = run(args(device, '-o', full, *solver))
     total = time.monotonic() - t0
     if device == 'cl' and r.returncode == 3:
         return None
-    check(r.returncode == 0, '%s: the uninterrupted run exits 0: %s' % (device, r.stderr))
+    check(r.returncode == 0, '%s: the uninterrupted run exits 0: %s' % (tag, r.stderr))
     if r.returncode:
         return None
     resumed_from = set()
-    for k in range(KILLS):
+    device_tag = device
+    device = tag
+    for k in range(kills):
         out = os.path.join(tmp, '%s-kill%d' % (device, k))
-        every = ['--set', 'output.state_every=%d' % (1 if k % 2 == 0 else 3)]
-        kill_at(args(device, '-o', out, *every), rng.uniform(0.05, 0.95) * total)
+        every = ['--set', 'output.state_every=%d' % (1 if k % 2 == 0 else 3), *solver]
+        kill_at(args(device_tag, '-o', out, *every), rng.uniform(0.05, 0.95) * total)
         at = [state_frames(out)]
         if k % 2 == 1:  # killed again while it resumes
-            kill_at(args(device, '-o', out, '--resume', *every), rng.uniform(0.05, 0.9) * total)
+            kill_at(args(device_tag, '-o', out, '--resume', *every),
+                    rng.uniform(0.05, 0.9) * total)
             at.append(state_frames(out))
         resumed_from.update(at)
-        r = run(args(device, '-o', out, '--resume', *every))
+        r = run(args(device_tag, '-o', out, '--resume', *every))
         check(r.returncode == 0, '%s kill %d: the resume exits 0: %s' % (device, k, r.stderr))
         same_run(out, full, '%s kill %d' % (device, k))
         print('%s kill %d: resumed after %s frames: the uninterrupted run\'s frames and stats' %
               (device, k, ' then '.join('no' if a is None else str(a) for a in at)))
-    # the kills must land at different frames, or they test one moment
-    check(len(resumed_from - {None}) >= 2,
+    # the kills must land at different frames, or they test one moment (of
+    # a few kills, at least one must resume from a state)
+    check(len(resumed_from - {None}) >= (2 if kills > 3 else 1),
           '%s: the resumes went on from %r frames only' % (device, resumed_from))
     return full
 
@@ -227,6 +235,11 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         full_ref = kills('ref', tmp, rng)
         full_cl = kills('cl', tmp, rng)
+        # DFSPH's state (its last step, both warm starts) on both devices
+        dfsph = ['--set', 'water.solver=dfsph']
+        kills('ref', tmp, rng, 3, dfsph)
+        if full_cl:
+            kills('cl', tmp, rng, 3, dfsph)
         if full_ref:
             refusals(tmp, full_ref, full_cl is not None)
     if failures:

@@ -1,7 +1,8 @@
 /*
  * test_validation_water_conservation.c — ice + virtual water + water
  * particles stays constant over 10,000 steps of a melting cube (thermal
- * stage, then this stage, each step), in the C path and the CL path.
+ * stage, then this stage, each step), in the C path and the CL path; with
+ * the argument `dfsph`, under DFSPH.
  *
  * The water stage's own moves are exact (integer quanta), which the C run
  * also checks around every single call.  What is left is the thermal
@@ -31,13 +32,18 @@
  * compiler's or device's rounding gives another walk of the same size, so
  * the band is wide, [2e-7, 8e-7]; it still fails if a rounding per step
  * is added or lost (the walk doubles or halves) and for any real leak,
- * which is a whole V_d (1 / 216 of the total).
+ * which is a whole V_d (1 / 216 of the total).  DFSPH (argument `dfsph`)
+ * measured 2.59e-7 (C) and 2.58e-7 (PoCL): its drops move differently, so
+ * the walk is another of the same size, inside the same band.
  */
 #define TOTAL_REL_LO 2e-7
 #define TOTAL_REL_HI 8e-7
 /* The whole cube melts into this many water particles, on both paths:
  * the total is conserved to far below one particle's volume. */
 #define PARTICLES 221
+/* DFSPH's drops land and merge elsewhere: 220 particles on both paths
+ * (the total is the same: the count is not conserved, the quanta are). */
+#define PARTICLES_DFSPH 220
 /* Around one water call the change is exactly 0 (measured over all
  * 10,000 calls): the stage moves whole quanta, and the budget's double
  * sums of them are exact in any order. */
@@ -54,8 +60,14 @@ static const struct thaw_thermal_params tp = {
 
 /* SPH is capped at 2 substeps a step (slow motion, reported by the stats):
  * the bookkeeping does not depend on how far the drops fall, and 76 real
- * substeps a step would take minutes. */
-static const struct thaw_water_params wp = {.max_substeps = 2};
+ * substeps a step would take minutes.  With the argument `dfsph`, DFSPH
+ * (2 steps a call) in place of WCSPH. */
+static struct thaw_water_params wp = {.max_substeps = 2};
+
+static uint32_t particles(void)
+{
+	return wp.solver == THAW_WATER_DFSPH ? PARTICLES_DFSPH : PARTICLES;
+}
 
 static struct thaw_ice *make_cube(void)
 {
@@ -92,7 +104,7 @@ static void run_ref(void)
 	CHECK(worst_call == CALL_CHANGE);
 	CHECK(worst >= TOTAL_REL_LO && worst <= TOTAL_REL_HI);
 	/* it did melt: all of it is water now */
-	CHECK(ice->alive_count == 0 && w->count == PARTICLES);
+	CHECK(ice->alive_count == 0 && w->count == particles());
 	fprintf(stderr, "C: worst change across one water call %.3g\n", worst_call);
 	report("C", worst, w->count, ice->alive_count);
 	thaw_water_free(w);
@@ -127,7 +139,7 @@ static void run_cl(struct thaw_cl *cl)
 		worst = fmax(worst, fabs(b.total - b0.total) / b0.total);
 	}
 	CHECK(worst >= TOTAL_REL_LO && worst <= TOTAL_REL_HI);
-	CHECK(ice->alive_count == 0 && w->count == PARTICLES);
+	CHECK(ice->alive_count == 0 && w->count == particles());
 	report("CL", worst, w->count, ice->alive_count);
 	thaw_water_cl_destroy(wc);
 	thaw_thermal_cl_destroy(tc);
@@ -135,8 +147,9 @@ static void run_cl(struct thaw_cl *cl)
 	fixture_ice_free(ice);
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
+	wp.solver = fixture_solver(argc, argv);
 	run_ref();
 	struct thaw_cl *cl = thaw_test_cl();
 	if (cl)

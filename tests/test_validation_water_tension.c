@@ -28,6 +28,12 @@
  * less force fails, while the run is deterministic (C only) and rounding
  * moves the time average far less (MEASURED below).
  *
+ * With the argument `dfsph` the same drop under DFSPH, whose pressure is
+ * its solves' (pi rho^2, the density solve's and the divergence solve's):
+ * the same physical bound, and its own run, measured 36.34 Pa (0.00 Pa of
+ * it the divergence solve's: the drop is at rest), held to the same 3 %
+ * (MEASURED_DFSPH).
+ *
  * Water's own 2 sigma / r (25 Pa here) is not what this checks: the pair
  * force's tension is 0.12 of it (docs/water.md, Eq. 3.14: what it does).
  */
@@ -37,6 +43,7 @@
 #include "testutil.h"
 #include "thaw/water.h"
 
+#include "../src/water/water_fixture.h"
 #include "../src/water/water_priv.h"
 
 #define DX		 1e-3 /* m */
@@ -49,6 +56,7 @@
 #define TENSION_KB	 0.1230 /* sigma_m / sigma (above) */
 #define ROOM		 0.05
 #define MEASURED	 36.62 /* Pa: the pressure inside, this run */
+#define MEASURED_DFSPH	 36.34 /* Pa: the same, water.solver = dfsph */
 #define MEASURED_REL	 0.03
 #define PI		 3.14159265358979323846
 
@@ -84,11 +92,24 @@ static double pair_moment(double support, double eps, int power)
 	return sum;
 }
 
-int main(void)
+/* DFSPH's pressure of particle q: the density solve's
+ * (thaw_water_pressure, pi dt^2 kept) and the divergence solve's (pi_v dt
+ * kept, applied over the step before), both of which the surface leans on;
+ * *div gets the second. */
+static double dfsph_pressure(const struct thaw_water *w, uint32_t q, double *div)
+{
+	double rho = w->work->density[q], dt = w->dfsph_dt;
+	*div = dt > 0.0 ? w->work->pi_v[q] / dt * rho * rho : 0.0;
+	return thaw_water_pressure(w, q) + *div;
+}
+
+int main(int argc, char **argv)
 {
 	struct thaw_error err = {0};
 	int side = 2 * BALL + 40;
+	int dfsph = fixture_solver(argc, argv) == THAW_WATER_DFSPH;
 	struct thaw_water_params p = {
+		.solver = fixture_solver(argc, argv),
 		.particle_volume = (float)(DX * DX * DX),
 		.gravity = 1e-7f, /* 0 means the default 9.81 */
 		.sound_speed = SOUND,
@@ -128,7 +149,7 @@ int main(void)
 	double r_drop = cbrt(3.0 * n * DX * DX * DX / (4.0 * PI));
 
 	/* The Tait pressure of the particles more than R inside the surface. */
-	double t = 0.0, sum = 0.0;
+	double t = 0.0, sum = 0.0, sum_div = 0.0;
 	int samples = 0;
 	while (t < RUN) {
 		struct thaw_water_stats st;
@@ -140,7 +161,7 @@ int main(void)
 		for (uint32_t q = 0; q < w->count; q++)
 			for (int a = 0; a < 3; a++)
 				cm[a] += w->pos[3 * q + a] / w->count;
-		double sp = 0.0, inner = r_drop - w->radius;
+		double sp = 0.0, sd = 0.0, inner = r_drop - w->radius;
 		int cnt = 0;
 		for (uint32_t q = 0; q < w->count; q++) {
 			double d2 = 0.0;
@@ -148,15 +169,19 @@ int main(void)
 				d2 += (w->pos[3 * q + a] - cm[a]) * (w->pos[3 * q + a] - cm[a]);
 			if (d2 > inner * inner)
 				continue;
-			sp += thaw_water_eos(k, w->work->density[q]);
+			double div = 0.0;
+			sp += dfsph ? dfsph_pressure(w, q, &div)
+				    : thaw_water_eos(k, w->work->density[q]);
+			sd += div;
 			cnt++;
 		}
 		if (cnt) {
 			sum += sp / cnt;
+			sum_div += sd / cnt;
 			samples++;
 		}
 	}
-	double p_in = samples ? sum / samples : 0.0;
+	double p_in = samples ? sum / samples : 0.0, p_div = samples ? sum_div / samples : 0.0;
 	double laplace = 2.0 * TENSION_KB * SIGMA / r_drop;
 	double lo = (1.0 - ROOM) * COHESION_LATTICE * SIGMA / DX;
 	double hi = (1.0 + ROOM) * (COHESION_LIQUID * SIGMA / DX + laplace);
@@ -166,9 +191,12 @@ int main(void)
 		"water's 2 sigma / r would be %.2f Pa\n",
 		n, 1e3 * r_drop, p_in, lo, hi, COHESION_LATTICE * SIGMA / DX,
 		COHESION_LIQUID * SIGMA / DX, laplace, 2.0 * SIGMA / r_drop);
+	if (dfsph)
+		fprintf(stderr, "DFSPH: %.2f Pa of it from the divergence solve\n", p_div);
 	CHECK(samples > 0);
 	CHECK(p_in >= lo && p_in <= hi);
-	CHECK_NEAR(p_in, MEASURED, MEASURED_REL * MEASURED);
+	double measured = dfsph ? MEASURED_DFSPH : MEASURED;
+	CHECK_NEAR(p_in, measured, MEASURED_REL * measured);
 	thaw_water_free(w);
 	return thaw_test_done();
 }

@@ -3,7 +3,8 @@
  * block with holes, removed particles, wet faces and particles dropped on
  * it, over 40 calls on the thermal stage's buffers; water alone (a small
  * dam break) over 20 calls; and both with capped substeps, so that drops
- * coast.  Each case runs with both pressure solvers, WCSPH and DFSPH
+ * coast; the water alone moves to a new CL context half way (a resume's
+ * round trip through the host).  Each case runs with both pressure solvers, WCSPH and DFSPH
  * (water.solver = dfsph: its Jacobi iterations and the warm starts must
  * agree too).
  */
@@ -206,6 +207,21 @@ static void test_water_alone(struct thaw_cl *cl, int ieee, float xmax)
 		return;
 	for (int c = 0; c < 20; c++) {
 		struct thaw_water_stats sa, sb;
+		if (c == 10) {
+			/* a resume's round trip: the device's state to the host
+			 * (a state file's arrays) and into a new context; with
+			 * DFSPH, warm starts that are not all zero */
+			CHECK_OK(thaw_water_cl_read(wc, wb, &err));
+			float pi_max = 0.0f;
+			for (uint32_t i = 0; solver == THAW_WATER_DFSPH && i < wb->count; i++)
+				pi_max = fmaxf(pi_max, wb->work->pi[i]);
+			CHECK(solver != THAW_WATER_DFSPH || pi_max > 0.0f);
+			thaw_water_cl_destroy(wc);
+			wc = NULL;
+			CHECK_OK(thaw_water_cl_create(cl, NULL, NULL, wb, &wc, &err));
+			if (!wc)
+				break;
+		}
 		CHECK_OK(thaw_water_step_ref(NULL, wa, DT, &sa, &err));
 		CHECK_OK(thaw_water_cl_step(wc, DT, &sb, &err));
 		if (ieee || c == 0)
@@ -216,6 +232,8 @@ static void test_water_alone(struct thaw_cl *cl, int ieee, float xmax)
 			CHECK(max_pos_diff(wa, wb) <= (ieee ? POS_TOL_IEEE : POS_TOL_FIRST_CALL));
 		}
 	}
+	if (!wc)
+		return;
 	CHECK_OK(thaw_water_cl_read(wc, wb, &err));
 	if (ieee)
 		CHECK(max_pos_diff(wa, wb) <= POS_TOL_IEEE && same_warm_starts(wa, wb));
