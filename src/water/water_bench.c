@@ -6,7 +6,9 @@
  * particles with a free surface; with --ice N, a cube of about N ice
  * particles (1 cm, frozen) stands beside it in the same box, touching
  * the water along one face, so the table shows what the ice adds.  The
- * box is the same with and without the ice.
+ * box is the same with and without the ice.  With --solver dfsph, DFSPH's
+ * steps (water_ref_dfsph, water_cl_dfsph) are timed whole, per step: the
+ * grid column is then empty and the SPH column holds the step.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -35,12 +37,15 @@ static struct bench_box box_for(uint32_t n, uint32_t ice)
 }
 
 /* Water at x >= the ice's far face, both on the floor y = 0. */
+static enum thaw_water_solver bench_solver;
+
 static struct thaw_water *bench_water(uint32_t n, const struct bench_box *b,
 				      const struct thaw_ice *ice, struct thaw_error *err)
 {
 	float x0 = (float)b->ice_side * BENCH_DX, ice_top = x0;
 	float wmax = fmaxf((float)b->side * BENCH_DX, ice_top);
 	struct thaw_water_params p = {
+		.solver = bench_solver,
 		.particle_volume = BENCH_DX * BENCH_DX * BENCH_DX,
 		.bounds_min = {0.0f, 0.0f, 0.0f},
 		.bounds_max = {x0 + (float)b->side * BENCH_DX,
@@ -69,6 +74,45 @@ struct bench_row {
 	int have_ref, have_cl;
 };
 
+/* DFSPH: steps of its own dt over steps dt_max (a warm-up call first),
+ * timed whole; t->substeps counts the steps. */
+static enum thaw_status
+time_dfsph(enum thaw_status (*run)(void *, const struct thaw_water_k *, float, int,
+				   struct water_dfsph_run *, struct thaw_error *),
+	   void *be, const struct thaw_water *w, const struct thaw_water_k *k, int steps,
+	   struct water_timing *t, struct thaw_error *err)
+{
+	struct water_dfsph_run r = {0};
+	enum thaw_status rc = run(be, k, w->dt_max, 1, &r, err);
+	if (rc)
+		return rc;
+	r = (struct water_dfsph_run){.dt_prev = r.dt_prev};
+	double t0 = thaw_now_ms();
+	rc = run(be, k, (float)steps * w->dt_max, steps, &r, err);
+	t->sph_ms += thaw_now_ms() - t0;
+	t->substeps += r.steps;
+	return rc;
+}
+
+struct bench_ref {
+	struct thaw_water *w;
+	const struct thaw_ice *ice;
+};
+
+static enum thaw_status ref_dfsph(void *be, const struct thaw_water_k *k, float dt, int max_steps,
+				  struct water_dfsph_run *run, struct thaw_error *err)
+{
+	struct bench_ref *r = be;
+	return water_ref_dfsph(r->w, r->ice, k, dt, max_steps, run, err);
+}
+
+static enum thaw_status cl_dfsph(void *be, const struct thaw_water_k *k, float dt, int max_steps,
+				 struct water_dfsph_run *run, struct thaw_error *err)
+{
+	enum thaw_status rc = water_cl_dfsph(be, k, dt, max_steps, run, err);
+	return rc ? rc : water_cl_finish(be, err);
+}
+
 static int bench_one(struct bench_row *row, int steps, struct thaw_cl *cl, int do_ref,
 		     uint32_t ice_n)
 {
@@ -88,7 +132,17 @@ static int bench_one(struct bench_row *row, int steps, struct thaw_cl *cl, int d
 	w->grid_fit = w->count; /* as a call sizes it after its virtual water */
 	int sub;
 	water_setup_call(&k, w, w->dt_max, &sub);
-	if (do_ref) {
+	int dfsph = bench_solver == THAW_WATER_DFSPH;
+	if (do_ref && dfsph) {
+		if (time_dfsph(ref_dfsph, &(struct bench_ref){w, ice}, w, &k, steps, &row->ref,
+			       &err)) {
+			thaw_error_print(&err, stderr);
+			thaw_water_free(w);
+			fixture_ice_free(ice);
+			return 1;
+		}
+		row->have_ref = 1;
+	} else if (do_ref) {
 		water_ref_sph(w, ice, &k, 1, NULL); /* warm the caches */
 		water_ref_sph(w, ice, &k, steps, &row->ref);
 		row->have_ref = 1;
@@ -101,8 +155,9 @@ static int bench_one(struct bench_row *row, int steps, struct thaw_cl *cl, int d
 		if (!w2 || (ice && thaw_thermal_cl_create(cl, ice, &tc, &err)) ||
 		    thaw_water_cl_create(cl, ice, tc ? thaw_thermal_cl_buffers(tc) : NULL, w2, &wc,
 					 &err) ||
-		    water_cl_sph(wc, &k, 1, &(struct water_timing){0}, &err) ||
-		    water_cl_sph(wc, &k, steps, &row->cl, &err)) {
+		    (dfsph ? time_dfsph(cl_dfsph, wc, w2, &k, steps, &row->cl, &err)
+			   : (water_cl_sph(wc, &k, 1, &(struct water_timing){0}, &err) ||
+			      water_cl_sph(wc, &k, steps, &row->cl, &err)))) {
 			thaw_error_print(&err, stderr);
 			rc = 1;
 		} else {
@@ -137,6 +192,10 @@ int thaw_bench_water(int argc, char **argv, FILE *out)
 			do_ref = 0;
 		} else if (!strcmp(argv[i], "--steps") && i + 1 < argc) {
 			steps = atoi(argv[++i]);
+		} else if (!strcmp(argv[i], "--solver") && i + 1 < argc &&
+			   (!strcmp(argv[i + 1], "wcsph") || !strcmp(argv[i + 1], "dfsph"))) {
+			bench_solver =
+				strcmp(argv[++i], "dfsph") ? THAW_WATER_WCSPH : THAW_WATER_DFSPH;
 		} else if (!strcmp(argv[i], "--ice") && i + 1 < argc) {
 			ice_n = (uint32_t)strtoul(argv[++i], NULL, 10);
 		} else {
@@ -144,7 +203,7 @@ int thaw_bench_water(int argc, char **argv, FILE *out)
 			if (v < 1 || v > (1L << 26) || ncounts == BENCH_MAX_COUNTS) {
 				fprintf(stderr,
 					"thaw bench water: [COUNT...] [--steps N] [--ice N] "
-					"[--no-cl] [--no-ref]\n");
+					"[--solver wcsph|dfsph] [--no-cl] [--no-ref]\n");
 				return thaw_status_exit_code(THAW_ERR_USAGE);
 			}
 			counts[ncounts++] = (uint32_t)v;
@@ -161,8 +220,15 @@ int thaw_bench_water(int argc, char **argv, FILE *out)
 		fprintf(stderr, "thaw bench water: no OpenCL (%s); C twin only\n", err.message);
 		cl = NULL;
 	}
-	fprintf(out, "# water SPH, ms per substep (1 cm particles at rest, support 2.4 dx)%s\n",
-		ice_n ? ", an ice cube beside the water" : "");
+	if (bench_solver == THAW_WATER_DFSPH)
+		fprintf(out,
+			"# water DFSPH, ms per step, whole (1 cm particles at rest, support "
+			"2.4 dx)%s\n",
+			ice_n ? ", an ice cube beside the water" : "");
+	else
+		fprintf(out,
+			"# water SPH, ms per substep (1 cm particles at rest, support 2.4 dx)%s\n",
+			ice_n ? ", an ice cube beside the water" : "");
 	fprintf(out, "# CL: %s\n", cl ? thaw_cl_describe(cl) : "none");
 	fprintf(out, "%10s %10s %10s %10s %10s %10s %10s %10s\n", "particles", "ice", "C grid",
 		"C SPH", "C total", "CL grid", "CL SPH", "CL total");
@@ -171,6 +237,10 @@ int thaw_bench_water(int argc, char **argv, FILE *out)
 		struct bench_row row = {.n = counts[i]};
 		int s = steps > 0 ? steps : counts[i] >= 1000000 ? 2 : counts[i] >= 100000 ? 5 : 20;
 		rc = bench_one(&row, s, cl, do_ref, ice_n);
+		if (bench_solver == THAW_WATER_DFSPH) /* the steps it took */
+			s = row.have_ref && row.ref.substeps ? row.ref.substeps
+			    : row.cl.substeps		     ? row.cl.substeps
+							     : 1;
 		fprintf(out, "%10u %10u", row.n, row.ice);
 		print_ms(out, row.have_ref, row.ref.neighbour_ms, s);
 		print_ms(out, row.have_ref, row.ref.sph_ms, s);

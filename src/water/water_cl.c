@@ -746,6 +746,11 @@ enum thaw_status water_cl_dfsph(struct thaw_water_cl *wc, const struct thaw_wate
 	return THAW_OK;
 }
 
+enum thaw_status water_cl_finish(struct thaw_water_cl *wc, struct thaw_error *err)
+{
+	return finish(wc, err);
+}
+
 const struct thaw_water_k *water_cl_base(const struct thaw_water_cl *wc)
 {
 	return &wc->base;

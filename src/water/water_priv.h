@@ -174,4 +174,7 @@ const struct thaw_water_k *water_cl_base(const struct thaw_water_cl *wc);
 enum thaw_status water_cl_dfsph(struct thaw_water_cl *wc, const struct thaw_water_k *k, float dt,
 				int max_steps, struct water_dfsph_run *run, struct thaw_error *err);
 
+/* CL path: wait for everything enqueued (the benchmark's clock). */
+enum thaw_status water_cl_finish(struct thaw_water_cl *wc, struct thaw_error *err);
+
 #endif
