@@ -626,8 +626,15 @@ static enum thaw_status dfsph_solve(struct thaw_water_cl *wc, const struct thaw_
 			     THAW_CL_ARG(dv), THAW_CL_ARG(S), THAW_CL_ARG(df->acc),
 			     THAW_CL_ARG(df->src), THAW_CL_ARG(df->factor), THAW_CL_ARG(df->nbrs),
 			     THAW_CL_ARG(df->list_n), THAW_CL_ARG(df->lj), THAW_CL_ARG(df->lmh),
-			     THAW_CL_ARG(df->lb), THAW_CL_ARG(pi), THAW_CL_ARG(df->err))) ||
-		    (rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_SUM], chunks, err,
+			     THAW_CL_ARG(df->lb), THAW_CL_ARG(pi), THAW_CL_ARG(df->err))))
+			break;
+		/* an iteration the rule runs whatever its error (the first
+		 * THAW_WATER_DFSPH_MIN_ITERATIONS - 1) needs no sum and no read */
+		if (it + 1 < THAW_WATER_DFSPH_MIN_ITERATIONS && it + 1 < w->params.max_iterations) {
+			it++;
+			continue;
+		}
+		if ((rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_SUM], chunks, err,
 					 THAW_CL_ARG(chunks), THAW_CL_ARG(n), THAW_CL_ARG(df->err),
 					 THAW_CL_ARG(df->partial))) ||
 		    (rc = read_partials(wc, chunks, partial, err)))
@@ -829,7 +836,8 @@ enum thaw_status thaw_water_cl_step(struct thaw_water_cl *wc, float dt,
 enum thaw_status thaw_water_cl_read(struct thaw_water_cl *wc, struct thaw_water *w,
 				    struct thaw_error *err)
 {
-	if (!wc || !w || w->capacity != wc->shadow.capacity || w->ice_count != wc->shadow.ice_count)
+	if (!wc || !w || w->capacity != wc->shadow.capacity ||
+	    w->ice_count != wc->shadow.ice_count || w->params.solver != wc->shadow.params.solver)
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, NULL,
 				      "water: the host state does not match the device's");
 	cl_command_queue q = thaw_cl_queue(wc->cl);
