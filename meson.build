@@ -22,9 +22,27 @@ python = import('python').find_installation('python3')
 embed_py = files('tools/embed.py')
 thaw_inc = include_directories('include', 'cl')
 
+# -Dfuzz=true (clang only): every library gets libFuzzer's coverage
+# instrumentation, and tests/fuzz/meson.build links each fuzz entry into a
+# fuzzer (docs/reliability.md, "Fuzzing").
+thaw_fuzz = get_option('fuzz') and cc.get_id() == 'clang' and cc.links(
+  'int LLVMFuzzerTestOneInput(const char *d, long n) { return 0; }',
+  args: ['-fsanitize=fuzzer'], name: 'libFuzzer')
+if get_option('fuzz') and not thaw_fuzz
+  warning('-Dfuzz=true needs clang with libFuzzer (CC=clang, libclang-rt-14-dev): no fuzz targets')
+endif
+if thaw_fuzz
+  add_project_arguments('-fsanitize=fuzzer-no-link', language: 'c')
+  add_project_link_arguments('-fsanitize=fuzzer-no-link', language: 'c')
+endif
+
 # Stages in data-flow order; each defines thaw_<stage>_dep and appends its
 # tests to thaw_tests = [[name, [sources], suite, [deps], [args]], ...].
+# A stage that parses untrusted input appends its fuzz entry to
+# thaw_fuzz_targets = [[name, [sources], [deps], max_len], ...]
+# (tests/fuzz/meson.build).
 thaw_tests = []
+thaw_fuzz_targets = []
 subdir('src/common')
 subdir('src/clctx')
 subdir('src/scene')

@@ -89,3 +89,7 @@ test('scene_limits', python, args: [files('scene_limits_test.py'), thaw_exe.full
 # Formatting: the tree as clang-format-14 writes it (.clang-format).
 test('format', find_program('sh'), args: [files('format_test.sh')], suite: 'unit',
   env: test_env, timeout: 300)
+
+# Fuzzing: each fuzz entry's corpus replay (suite unit) and the timed
+# libFuzzer runs (suite fuzz); tests/fuzz/meson.build.
+subdir('fuzz')

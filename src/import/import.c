@@ -14,6 +14,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 
 #include <assimp/cimport.h>
@@ -130,6 +131,179 @@ err_free:
 	return s;
 }
 
+/*
+ * PLY headers, checked before assimp sees the file.  assimp 5.2's PLY reader
+ * loops for ever on a header with no end_header line, and reserves what an
+ * element line claims before it reads a byte of the body (a header that
+ * says 10^10 vertices asks for tens of GB).  So the header is read here
+ * line by line: it must be text (assimp splits lines at a NUL or a form
+ * feed too, and loses its place at a NUL), end in end_header, and every
+ * element's count must fit in the bytes after it: at least 2 bytes a value
+ * in ASCII ("0 "), a scalar's size (a list's count's size) in binary.
+ */
+#define PLY_LINE_MAX 1024
+
+/* Bytes of one binary PLY scalar type, or 0 when the name is no type. */
+static unsigned ply_type_size(const char *t)
+{
+	static const struct {
+		const char *name;
+		unsigned size;
+	} types[] = {{"char", 1},  {"uchar", 1},   {"int8", 1},	  {"uint8", 1},
+		     {"short", 2}, {"ushort", 2},  {"int16", 2},  {"uint16", 2},
+		     {"int", 4},   {"uint", 4},	   {"int32", 4},  {"uint32", 4},
+		     {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
+	for (size_t i = 0; i < sizeof(types) / sizeof(types[0]); i++)
+		if (!strcmp(t, types[i].name))
+			return types[i].size;
+	return 0;
+}
+
+/* The next header line into buf (cut at PLY_LINE_MAX - 1 bytes): 1, 0 at
+ * the end of the file, -1 at a control byte other than a tab or a line end
+ * (*bad gets it). */
+static int ply_line(FILE *f, char *buf, long *consumed, int *bad)
+{
+	int c, n = 0;
+	while ((c = getc(f)) != EOF) {
+		++*consumed;
+		if (c == '\n' || c == '\r')
+			break;
+		if ((c < 0x20 && c != '\t') || c == 0x7f) {
+			*bad = c;
+			return -1;
+		}
+		if (n < PLY_LINE_MAX - 1)
+			buf[n++] = (char)c;
+	}
+	buf[n] = '\0';
+	return c != EOF || n > 0;
+}
+
+/* The current element of a PLY header: its name, its count, what one entry
+ * takes at least. */
+struct ply_element {
+	char name[64];
+	unsigned long long count;
+	unsigned props, bytes; /* properties; binary bytes of one entry */
+};
+
+/* Add e's entries to *need; fails when they cannot fit in size bytes. */
+static enum thaw_status ply_close(const struct ply_element *e, int ascii, long size,
+				  unsigned long long *need, const char *path,
+				  struct thaw_error *err)
+{
+	if (!e->name[0])
+		return THAW_OK;
+	/* An element with no property still costs a line (a byte) each. */
+	unsigned long long per = ascii ? 2ull * e->props : e->bytes;
+	if (!per)
+		per = 1;
+	unsigned long long room = (unsigned long long)size + 1 - *need;
+	if (e->count > room / per)
+		return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
+				      "'%s': PLY element '%s' claims %llu entries, more than the "
+				      "file's %ld bytes can hold",
+				      path, e->name, e->count, size);
+	*need += e->count * per;
+	return THAW_OK;
+}
+
+/* f is at the start of a file that begins "ply": read its header up to
+ * end_header and refuse it when assimp would hang or over-allocate. */
+static enum thaw_status check_ply(FILE *f, const char *path, long size, struct thaw_error *err)
+{
+	char line[PLY_LINE_MAX];
+	long consumed = 0;
+	int ascii = 1;
+	unsigned long long need = 0; /* body bytes the elements need at least */
+	struct ply_element e;
+	enum thaw_status s;
+
+	memset(&e, 0, sizeof(e));
+	int bad = 0, r = ply_line(f, line, &consumed, &bad); /* "ply" */
+	for (;;) {
+		if (r >= 0)
+			r = ply_line(f, line, &consumed, &bad);
+		if (r < 0)
+			return thaw_error_set(
+				err, THAW_ERR_MODEL, path, 0, 0, NULL,
+				"'%s': the PLY header holds a control byte (0x%02x at "
+				"byte %ld)",
+				path, bad, consumed - 1);
+		if (!r)
+			return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
+					      "'%s': the PLY header has no end_header line", path);
+		char w[3][64] = {"", "", ""};
+		int n = sscanf(line, " %63s %63s %63s", w[0], w[1], w[2]);
+		if (n < 1)
+			continue;
+		if (!strcmp(w[0], "end_header") || !strcmp(w[0], "element")) {
+			if ((s = ply_close(&e, ascii, size, &need, path, err)))
+				return s;
+			memset(&e, 0, sizeof(e));
+		}
+		if (!strcmp(w[0], "end_header"))
+			break;
+		if (n >= 2 && !strcmp(w[0], "format")) {
+			ascii = !strcmp(w[1], "ascii");
+		} else if (n >= 3 && !strcmp(w[0], "element")) {
+			snprintf(e.name, sizeof(e.name), "%s", w[1]);
+			e.count = strtoull(w[2], NULL, 10);
+		} else if (n >= 3 && !strcmp(w[0], "property") && e.name[0]) {
+			/* "property TYPE NAME", "property list COUNT_TYPE ITEM_TYPE
+			 * NAME": an empty list is its count alone. */
+			unsigned b = ply_type_size(strcmp(w[1], "list") ? w[1] : w[2]);
+			e.props++;
+			e.bytes += b ? b : 1;
+		}
+	}
+	/* ASCII's last value needs no separator after it. */
+	long body = size - consumed;
+	if (need > (unsigned long long)(body > 0 ? body : 0) + (unsigned)ascii)
+		return thaw_error_set(
+			err, THAW_ERR_MODEL, path, 0, 0, NULL,
+			"'%s': the PLY header claims at least %llu bytes of data, but "
+			"%ld follow it",
+			path, need, body);
+	return THAW_OK;
+}
+
+/*
+ * Before the post-processing steps: each mesh's primitive types, set again
+ * from its faces, and a scene with no face of three corners or more
+ * refused.  assimp's readers may flag a type no face has and pass a face of
+ * no corner (PLY: a face line "0" among triangles), and Triangulate
+ * asserts, which aborts the process, on a mesh flagged as polygons with no
+ * face of more than three corners.  A face of no corner is refused.
+ */
+static enum thaw_status check_faces(const struct aiScene *sc, const char *path,
+				    struct thaw_error *err)
+{
+	size_t faces = 0;
+	for (unsigned mi = 0; mi < sc->mNumMeshes; mi++) {
+		struct aiMesh *am = sc->mMeshes[mi];
+		unsigned types = 0;
+		for (unsigned f = 0; f < am->mNumFaces; f++) {
+			unsigned n = am->mFaces[f].mNumIndices;
+			if (!n)
+				return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
+						      "'%s': face %u of mesh %u has no vertex",
+						      path, f, mi);
+			types |= n == 1	  ? aiPrimitiveType_POINT
+				 : n == 2 ? aiPrimitiveType_LINE
+				 : n == 3 ? aiPrimitiveType_TRIANGLE
+					  : aiPrimitiveType_POLYGON;
+			faces += n >= 3;
+		}
+		am->mPrimitiveTypes = types;
+	}
+	if (!faces)
+		return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
+				      "'%s' holds no triangles", path);
+	return THAW_OK;
+}
+
 enum thaw_status thaw_import_load(const char *path, struct thaw_mesh **out, struct thaw_error *err)
 {
 	struct stat st;
@@ -147,7 +321,21 @@ enum thaw_status thaw_import_load(const char *path, struct thaw_mesh **out, stru
 	if (!f)
 		return thaw_error_set(err, THAW_ERR_IO, path, 0, 0, NULL, "cannot read '%s': %s",
 				      path, strerror(errno));
+	/* assimp reads a file with PLY's reader when it ends in .ply, or when
+	 * no reader claims its extension and its content looks like PLY; that
+	 * reader takes a file that begins "ply" in any case. */
+	const char *base = strrchr(path, '/'), *ext = strrchr(base ? base : path, '.');
+	int as_ply = !ext || !strcasecmp(ext, ".ply") || !aiIsExtensionSupported(ext);
+	char magic[3] = {0};
+	enum thaw_status s = THAW_OK;
+	if (as_ply && fread(magic, 1, 3, f) == 3 && (magic[0] | 0x20) == 'p' &&
+	    (magic[1] | 0x20) == 'l' && (magic[2] | 0x20) == 'y') {
+		rewind(f);
+		s = check_ply(f, path, (long)st.st_size, err);
+	}
 	fclose(f);
+	if (s)
+		return s;
 
 	struct aiPropertyStore *props = aiCreatePropertyStore();
 	if (!props)
@@ -158,23 +346,34 @@ enum thaw_status thaw_import_load(const char *path, struct thaw_mesh **out, stru
 					   aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS |
 					   aiComponent_TEXTURES | aiComponent_LIGHTS |
 					   aiComponent_CAMERAS | aiComponent_MATERIALS);
-	aiSetImportPropertyInteger(props, AI_CONFIG_PP_SBP_REMOVE,
-				   aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-	/* Triangulate + JoinIdenticalVertices: an indexed triangle mesh.
-	 * RemoveComponent: positions only (see the top of this file).
-	 * PreTransformVertices: a model's parts sit where its node graph puts
-	 * them.  SortByPType: points and lines fall away (a volume needs
-	 * faces).  ValidateDataStructure: broken files fail here, not later. */
-	const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-			       aiProcess_RemoveComponent | aiProcess_PreTransformVertices |
-			       aiProcess_SortByPType | aiProcess_ValidateDataStructure;
-	const struct aiScene *sc = aiImportFileExWithProperties(path, flags, NULL, props);
+	/* Read and validate first (ValidateDataStructure: broken files fail
+	 * here, not later); the properties stay with the import for the steps
+	 * after check_faces. */
+	const struct aiScene *sc =
+		aiImportFileExWithProperties(path, aiProcess_ValidateDataStructure, NULL, props);
 	aiReleasePropertyStore(props);
 	if (!sc)
 		return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
 				      "assimp cannot read '%s': %s", path, aiGetErrorString());
+	if ((s = check_faces(sc, path, err))) {
+		aiReleaseImport(sc);
+		return s;
+	}
+	/* Triangulate + JoinIdenticalVertices: an indexed triangle mesh.
+	 * RemoveComponent: positions only (see the top of this file).
+	 * PreTransformVertices: a model's parts sit where its node graph puts
+	 * them.  Points and lines stay; merge_scene takes triangles only.  No
+	 * step here may fail: assimp 5.2's aiApplyPostProcessing releases a
+	 * scene that a failed step has already deleted (a use after free), so
+	 * SortByPType, which fails when it removes every mesh, is not used. */
+	sc = aiApplyPostProcessing(sc, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+					       aiProcess_RemoveComponent |
+					       aiProcess_PreTransformVertices);
+	if (!sc)
+		return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
+				      "assimp cannot read '%s': %s", path, aiGetErrorString());
 
-	enum thaw_status s = merge_scene(sc, path, out, err);
+	s = merge_scene(sc, path, out, err);
 	aiReleaseImport(sc);
 	return s;
 }

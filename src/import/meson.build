@@ -10,3 +10,7 @@ thaw_tests += [
   ['import_nonmanifold', files('../../tests/test_import.c'), 'unit', [thaw_import_dep],
    ['nonmanifold']],
 ]
+
+# The fuzz entry for the model loader (fuzz_model.c; seeds in
+# tests/fuzz/model/): small meshes, a first byte naming the extension.
+thaw_fuzz_targets += [['model', files('fuzz_model.c'), [thaw_import_dep], 8192]]

@@ -16,14 +16,6 @@ thaw_tests += [
   ['scene_unit', files('../../tests/test_scene.c'), 'unit', [thaw_scene_dep], []],
 ]
 
-# A libFuzzer entry for the parser and --set (see fuzz_scene.c); clang only.
-# The scene sources are compiled into it so that the fuzzer sees their
-# coverage.
-if cc.get_id() == 'clang' and cc.has_argument('-fsanitize=fuzzer-no-link')
-  executable('fuzz_scene',
-    ['fuzz_scene.c', 'scene.c', 'scene_apply.c', 'scene_keys.c', 'scene_locate.c', 'scene_set.c',
-     scene_default_src],
-    c_args: ['-fsanitize=fuzzer'], link_args: ['-fsanitize=fuzzer'],
-    include_directories: thaw_inc,
-    dependencies: [thaw_common_dep, json_dep, m_dep, scene_stage_headers])
-endif
+# The fuzz entry for the parser and --set (fuzz_scene.c; seeds in
+# tests/fuzz/scene/): scenes are a few KiB.
+thaw_fuzz_targets += [['scene', files('fuzz_scene.c'), [thaw_scene_dep], 8192]]

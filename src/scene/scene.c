@@ -29,6 +29,43 @@ static void scene_init(struct thaw_scene *s)
 	scene_section_defaults(SEC_LIGHTS, &s->lights[0]);
 }
 
+/* s (a buffer of size bytes) with each control character as "\n", "\t",
+ * "\r" or "\xHH"; cut short, at a whole escape, when that does not fit. */
+static void escape_controls(char *s, size_t size)
+{
+	char out[1024];
+	size_t o = 0, cap = size < sizeof(out) ? size : sizeof(out);
+	const unsigned char *p = (const unsigned char *)s;
+	while (*p >= 0x20 && *p != 0x7f)
+		p++;
+	if (!*p)
+		return;
+	for (p = (const unsigned char *)s; *p; p++) {
+		char e[5] = {(char)*p, '\0'};
+		if (*p == '\n' || *p == '\t' || *p == '\r')
+			snprintf(e, sizeof(e), "\\%c", *p == '\n' ? 'n' : *p == '\t' ? 't' : 'r');
+		else if (*p < 0x20 || *p == 0x7f)
+			snprintf(e, sizeof(e), "\\x%02x", *p);
+		size_t n = strlen(e);
+		if (o + n >= cap)
+			break;
+		memcpy(out + o, e, n);
+		o += n;
+	}
+	out[o] = '\0';
+	memcpy(s, out, o + 1);
+}
+
+enum thaw_status scene_error_one_line(enum thaw_status rc, struct thaw_error *err)
+{
+	if (rc != THAW_OK && err) {
+		escape_controls(err->file, sizeof(err->file));
+		escape_controls(err->key, sizeof(err->key));
+		escape_controls(err->message, sizeof(err->message));
+	}
+	return rc;
+}
+
 static enum thaw_status syntax_error(struct thaw_error *err, const char *name, const char *t,
 				     size_t off, const char *msg)
 {
@@ -159,7 +196,7 @@ enum thaw_status thaw_scene_parse(const char *text, const char *name, const char
 	if (!text || !out)
 		return thaw_error_set(err, THAW_ERR_USAGE, name, 0, 0, NULL,
 				      "thaw_scene_parse: text and out must not be NULL");
-	return parse_text(text, strlen(text), name, base_dir, out, err);
+	return scene_error_one_line(parse_text(text, strlen(text), name, base_dir, out, err), err);
 }
 
 enum thaw_status thaw_scene_load(const char *path, struct thaw_scene **out, struct thaw_error *err)
@@ -183,7 +220,7 @@ enum thaw_status thaw_scene_load(const char *path, struct thaw_scene **out, stru
 		*slash = '\0';
 	enum thaw_status rc = parse_text(text, len, path, slash ? dir : NULL, out, err);
 	free(text);
-	return rc;
+	return scene_error_one_line(rc, err);
 }
 
 enum thaw_status thaw_scene_default(struct thaw_scene **out, struct thaw_error *err)

@@ -91,6 +91,12 @@ enum thaw_status scene_validate(const struct scene_ctx *c, struct thaw_scene *s)
 enum thaw_status scene_unknown_key(const struct scene_ctx *c, enum scene_section sec,
 				   const char *name, const char *path);
 
+/** Write any control character that err's file, key or message echo from
+ *  the input (a key "a\nb" in a file or a --set) as a C escape, so that the
+ *  error stays one line; returns rc.  Every public entry point that fails
+ *  passes its status through this. */
+enum thaw_status scene_error_one_line(enum thaw_status rc, struct thaw_error *err);
+
 /** Base address of sec (element i for arrays) inside s. */
 void *scene_section_base(struct thaw_scene *s, enum scene_section sec, int i);
 

@@ -101,7 +101,7 @@ static enum thaw_status apply(const struct scene_ctx *c, struct thaw_scene *s, i
 	return scene_apply_section(c, s, sec, val, path, 1);
 }
 
-enum thaw_status thaw_scene_set(struct thaw_scene *s, const char *assignment,
+static enum thaw_status set_one(struct thaw_scene *s, const char *assignment,
 				struct thaw_error *err)
 {
 	const char *file = s ? s->path : NULL;
@@ -145,4 +145,10 @@ enum thaw_status thaw_scene_set(struct thaw_scene *s, const char *assignment,
 err_copy:
 	json_object_put(val);
 	return rc;
+}
+
+enum thaw_status thaw_scene_set(struct thaw_scene *s, const char *assignment,
+				struct thaw_error *err)
+{
+	return scene_error_one_line(set_one(s, assignment, err), err);
 }
