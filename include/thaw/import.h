@@ -47,7 +47,11 @@ struct thaw_mesh_report {
  * Load a model file with assimp.  Returns THAW_OK and a new mesh in *out
  * (caller owns it: thaw_mesh_free), THAW_ERR_IO if the file cannot be read,
  * THAW_ERR_MODEL if assimp rejects it or it holds no triangle; the message
- * names the path and, for assimp failures, assimp's own reason.
+ * names the path and, for assimp failures, assimp's own reason.  A PLY
+ * file is checked before assimp reads it: a header with no end_header or
+ * with control bytes, or an element claiming more entries than the file
+ * can hold, is refused there (assimp would hang or ask for gigabytes);
+ * faces with no vertex are refused before assimp's post-processing.
  */
 enum thaw_status thaw_import_load(const char *path, struct thaw_mesh **out, struct thaw_error *err);
 
