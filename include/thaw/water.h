@@ -119,10 +119,10 @@ struct thaw_water_params {
 	int solver;		/* enum thaw_water_solver; 0 = WCSPH */
 	float density_error;	/* DFSPH: the constant-density solve stops when the mean
 				   compression is below this share of rho0, [1e-6, 0.1];
-				   0 = 1e-3 (0.1 %) */
+				   0 = 1e-4 (0.01 %) */
 	float divergence_error; /* DFSPH: the divergence solve stops when the mean
 				   D rho / Dt is below this share of rho0 per step,
-				   [1e-6, 1]; 0 = 1e-2 (1 %) */
+				   [1e-6, 1]; 0 = 1e-3 (0.1 %) */
 	int max_iterations;	/* DFSPH: cap of each solve's Jacobi iterations, [1, 10000];
 				   0 = 100 */
 	int flags;		/* THAW_WATER_NO_TENSION, THAW_WATER_NO_TRANSFER,

@@ -161,8 +161,8 @@ static enum thaw_status resolve(const struct water_lattice *lat, struct thaw_wat
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "solver",
 				      "water: solver must be %d (WCSPH) or %d (DFSPH), got %d",
 				      THAW_WATER_WCSPH, THAW_WATER_DFSPH, p->solver);
-	/* DFSPH's stopping rules: [BK17]'s 0.1 % mean density error, and a
-	 * mean divergence of 1 % of rho0 per step */
+	/* DFSPH's stopping rules, SPlisHSPlasH's: a mean density error of
+	 * 0.01 % and a mean divergence of 0.1 % of rho0 per step */
 	if ((rc = knob(&p->density_error, 1e-4f, 1e-6, 0.1, "density_error", err)) ||
 	    (rc = knob(&p->divergence_error, 1e-3f, 1e-6, 1.0, "divergence_error", err)))
 		return rc;
@@ -422,8 +422,8 @@ void thaw_water_free(struct thaw_water *w)
 		free(wk->delta);
 		free(wk->flags);
 		free(wk->claim);
-		float *df[] = {wk->factor, wk->acc, wk->acc_np,	 wk->pi,    wk->pi_v,
-			       wk->src,	   wk->err, wk->partial, wk->gather};
+		float *df[] = {wk->factor, wk->acc, wk->acc_np, wk->pi,
+			       wk->pi_v,   wk->src, wk->err,	wk->gather};
 		for (size_t i = 0; i < sizeof(df) / sizeof(df[0]); i++)
 			free(df[i]);
 		free(wk->nbrs);
@@ -542,14 +542,13 @@ enum thaw_status thaw_water_create(const struct thaw_ice *ice, const struct thaw
 		wk->pi_v = calloc(cap, sizeof(float));
 		wk->src = calloc(cap, sizeof(float));
 		wk->err = calloc(cap, sizeof(float));
-		wk->partial = calloc(cap / THAW_WATER_DFSPH_CHUNK + 1, sizeof(float));
 		wk->gather = calloc(cap, sizeof(float));
 		wk->nbrs = calloc(cap, sizeof(uint32_t));
 		wk->list_n = calloc(cap, sizeof(uint32_t));
 		wk->lb = calloc(6 * (size_t)cap, sizeof(float));
 		if (!wk->factor || !wk->acc || !wk->acc_np || !wk->pi || !wk->pi_v || !wk->src ||
-		    !wk->err || !wk->partial || !wk->gather || !wk->nbrs || !wk->list_n ||
-		    !wk->lb || water_dfsph_lists_grow(w, 1024, 64)) {
+		    !wk->err || !wk->gather || !wk->nbrs || !wk->list_n || !wk->lb ||
+		    water_dfsph_lists_grow(w, 1024, 64)) {
 			rc = thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
 			goto err_w;
 		}

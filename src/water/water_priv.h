@@ -37,8 +37,9 @@ struct thaw_water_work {
 	/* DFSPH only (NULL with WCSPH): the alpha factor, neighbour counts,
 	 * accelerations (pressure, non-pressure), the two solves' pi (between
 	 * steps: pi dt^2 and pi_v dt, the warm start, in the last sort's
-	 * order), the sources, the errors and their partial sums. */
-	float *factor, *acc, *acc_np, *pi, *pi_v, *src, *err, *partial, *gather;
+	 * order), the sources, the errors (summed in THAW_WATER_DFSPH_CHUNK
+	 * partials) and the sort's scratch for the warm starts. */
+	float *factor, *acc, *acc_np, *pi, *pi_v, *src, *err, *gather;
 	uint32_t *nbrs;
 	/* DFSPH's neighbour lists (thaw_water_dfsph_density): stride entries
 	 * a slot, list_n of them used; j, me, mh per entry; B, B + S_b per

@@ -23,7 +23,7 @@
 #if UINTPTR_MAX == UINT64_MAX
 _Static_assert(sizeof(struct thaw_water) == 200,
 	       "struct thaw_water changed: save the new field in water_state.c (and its layout)");
-_Static_assert(sizeof(struct thaw_water_work) == 544,
+_Static_assert(sizeof(struct thaw_water_work) == 536,
 	       "struct thaw_water_work changed: save what a call reads from the one before in "
 	       "water_state.c (and its layout), or say there why it is scratch");
 #endif
