@@ -178,8 +178,12 @@ def main():
         # The C path, so that this test needs no OpenCL (the golden test
         # runs the CL path).
         outdir = os.path.join(tmp, 'out')
-        rc, _, err = run('run', '-q', '-o', outdir, '--frames', '2', '--set', 'render.width=64',
-                         '--set', 'render.height=48', '--device', 'ref', '--tracer', 'ref')
+        # The thesis's water (WCSPH, one particle per V_d), so that frame 1
+        # has drops: the default's coarser particles first drip in frame 4.
+        small = ['--set', 'render.width=64', '--set', 'render.height=48', '--set',
+                 'water.solver=wcsph', '--set', 'water.particle_size=1']
+        rc, _, err = run('run', '-q', '-o', outdir, '--frames', '2', *small, '--device', 'ref',
+                         '--tracer', 'ref')
         check(rc == 0, 'default run exits 0: %s' % err)
         check(err.strip() == '', '-q prints nothing: %r' % err)
         names = sorted(os.listdir(outdir)) if os.path.isdir(outdir) else []
@@ -205,8 +209,7 @@ def main():
         # does; a state of other settings is refused by both with one line
         # naming it; a finished run resumed draws nothing.
         default = os.path.join(SRC, 'src', 'scene', 'default.json')  # the built-in scene
-        small = ['--set', 'render.width=64', '--set', 'render.height=48']
-        other = ['--set', 'render.width=80', '--set', 'render.height=48']
+        other = small[:1] + ['render.width=80'] + small[2:]
         resume = ['--set', 'output.dir=' + outdir, '--set', 'output.resume=true']
         rc, out, _ = run('--help')
         check('--resume' in out, '--help names --resume')

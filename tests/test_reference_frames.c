@@ -23,6 +23,7 @@
  */
 #include <string.h>
 
+#include "../src/trace/trace_params.h" /* THAW_TRACE_EPS */
 #include "soup_util.h"
 #include "testutil.h"
 #include "thaw/bvh.h"
@@ -32,6 +33,7 @@
 #include "thaw/scene.h"
 #include "thaw/surface.h"
 #include "thaw/thermal.h"
+#include "thaw/trace.h"
 #include "thaw/voxel.h"
 
 #define W      96
@@ -172,16 +174,26 @@ static void rasterise(const struct cam *c, const float *v, uint32_t tris, uint8_
 	}
 }
 
-/* Shadow ray from o along unit l against every triangle: 2 blocked with
- * all barycentrics above SHADOW_BARY, 1 within it of an edge, 0 clear. */
-static int shadow_ray(const double *o, const double *l, const float *v, uint32_t tris)
+/* Shadow ray from o along unit l against every triangle: -1 if it passes
+ * within SHADOW_BARY (barycentric) of an edge, or a crossing lies within
+ * SHADOW_STEP_TOL of where the tracer's walk resumes; else the number of
+ * faces it crosses and, in *exits, how many of them the walk leaves the ice
+ * through (l . n > 0, n the CCW normal).  The walk is the tracer's
+ * (trace_ray.h, shadow_bodies): from each crossing it goes on THAW_TRACE_EPS
+ * further, so a sliver of ice thinner than that (a ray grazing a corner)
+ * costs nothing. */
+#define SHADOW_HITS_MAX 64
+#define SHADOW_STEP_TOL 1e-6 /* m: float against double of the resumed walk */
+static int shadow_ray(const double *o, const double *l, const float *v, uint32_t tris, int *exits)
 {
-	int best = 0;
-	for (uint32_t t = 0; t < tris && best < 2; t++) {
+	double hit_s[SHADOW_HITS_MAX];
+	int hit_exit[SHADOW_HITS_MAX], hits = 0;
+	*exits = 0;
+	for (uint32_t t = 0; t < tris; t++) {
 		const float *f0 = v + 18 * (size_t)t, *f1 = f0 + 6, *f2 = f0 + 12;
 		double e1[3] = {f1[0] - f0[0], f1[1] - f0[1], f1[2] - f0[2]};
 		double e2[3] = {f2[0] - f0[0], f2[1] - f0[1], f2[2] - f0[2]};
-		double pv[3], tv[3] = {o[0] - f0[0], o[1] - f0[1], o[2] - f0[2]}, qv[3];
+		double pv[3], tv[3] = {o[0] - f0[0], o[1] - f0[1], o[2] - f0[2]}, qv[3], n[3];
 		cross(l, e2, pv);
 		double det = dot(e1, pv);
 		if (fabs(det) < 1e-30)
@@ -192,10 +204,30 @@ static int shadow_ray(const double *o, const double *l, const float *v, uint32_t
 		if (s <= 0.0)
 			continue;
 		double m = fmin(u, fmin(w, 1.0 - u - w));
-		int k = m > SHADOW_BARY ? 2 : m >= -SHADOW_BARY ? 1 : 0;
-		best = k > best ? k : best;
+		if (m < -SHADOW_BARY)
+			continue;
+		if (m <= SHADOW_BARY || hits == SHADOW_HITS_MAX)
+			return -1;
+		cross(e1, e2, n);
+		/* insertion by distance */
+		int k = hits++;
+		for (; k > 0 && hit_s[k - 1] > s; k--) {
+			hit_s[k] = hit_s[k - 1];
+			hit_exit[k] = hit_exit[k - 1];
+		}
+		hit_s[k] = s;
+		hit_exit[k] = dot(l, n) > 0.0;
 	}
-	return best;
+	double t0 = 0.0;
+	for (int k = 0; k < hits; k++) {
+		if (fabs(hit_s[k] - t0) < SHADOW_STEP_TOL)
+			return -1;
+		if (hit_s[k] < t0)
+			continue;
+		*exits += hit_exit[k];
+		t0 = hit_s[k] + THAW_TRACE_EPS;
+	}
+	return hits;
 }
 
 /* Linear -> sRGB, 8 bits rounded (IEC 61966-2-1). */
@@ -238,10 +270,16 @@ static int background(const struct thaw_scene *s, const struct cam *c, int x, in
 		normalize(hv);
 		double ndl = l[1], spec = 0.25 * pow(fmax(hv[1], 0.0), 48.0);
 		double o[3] = {p[0], p[1] + 1e-4, p[2]};
-		int blocked = shadow_ray(o, l, v, tris);
-		if (blocked == 1)
+		int exits, blocked = shadow_ray(o, l, v, tris, &exits);
+		if (blocked < 0)
 			return 0;
-		double vis = blocked ? 1.0 - r->ice_transparency : 1.0;
+		/* render.water = spheres: one factor 1 - alpha for any ice in the
+		 * way; metaballs (thesis 4.3): 1 - alpha per body of ice, counted
+		 * at the faces the ray leaves it through (docs/trace.md) */
+		double vis = !blocked ? 1.0
+			     : r->water == THAW_TRACE_WATER_METABALLS
+				     ? pow(1.0 - r->ice_transparency, exits)
+				     : 1.0 - r->ice_transparency;
 		for (int a = 0; a < 3; a++) {
 			double amb = 0.15 * 0.5 * (r->sky_top[a] + r->sky_bottom[a]);
 			col[a] = amb * alb[a] +

@@ -13,6 +13,7 @@
 
 #include "../src/scene/scene_keys.h"
 #include "testutil.h"
+#include "thaw/water.h"
 
 /* Floats in the struct come from decimal text through double: they differ
  * from the decimal by at most half a float ulp, 6e-8 relative. */
@@ -107,7 +108,8 @@ static void test_defaults(void)
 }
 
 /* The built-in scene is the brief's, and agrees with the table's defaults
- * everywhere but its heat source (a file without sources has none). */
+ * everywhere but its heat source (a file without sources has none), image
+ * size and water solver. */
 static void test_default_scene(void)
 {
 	struct thaw_scene *d = NULL, *m = NULL;
@@ -131,6 +133,16 @@ static void test_default_scene(void)
 	CHECK(src->center[1] > 0.03 + src->radius); /* above the cube's top */
 	CHECK(d->light_count == 1);
 	CHECK(d->camera.position[1] > d->camera.look_at[1] && d->camera.position[2] > 0.05);
+
+	/* Beyond the table's defaults: 640 x 480, DFSPH, water particles of two
+	 * voxels' edge (README's first command, docs/water.md). */
+	CHECK(d->render.width == 640 && d->render.height == 480);
+	CHECK(d->water.solver == THAW_WATER_DFSPH && d->water.particle_size == 2.0f);
+	CHECK(m->render.width == 320 && m->water.solver == THAW_WATER_WCSPH);
+	m->render.width = d->render.width;
+	m->render.height = d->render.height;
+	m->water.solver = d->water.solver;
+	m->water.particle_size = d->water.particle_size;
 
 	memcpy(m->sources, d->sources, sizeof(m->sources));
 	m->source_count = d->source_count;
@@ -553,7 +565,7 @@ static void test_print(void)
 	FILE *f = open_memstream(&buf, &len);
 	thaw_scene_print(s, f);
 	fclose(f);
-	CHECK(strstr(buf, "\nrender.width = 320 px (default 320)\n") != NULL);
+	CHECK(strstr(buf, "\nrender.width = 640 px (default 320)\n") != NULL);
 	CHECK(strstr(buf, "\nair.temperature = 293.15 K = 20 °C (default 293.15 K = 20 °C)\n"));
 	CHECK(strstr(buf, "\nice[0].temperature = 263.15 K = -10 °C") != NULL);
 	CHECK(strstr(buf, "radius") && !strstr(buf, "ice[0].radius")); /* a box: no radius */

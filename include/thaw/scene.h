@@ -86,7 +86,7 @@ struct thaw_scene_render {
 	int max_depth;	 /* reflection/refraction bounces */
 	float ior_ice;	 /* 1.31 */
 	float ior_water; /* 1.33 */
-	int water;	 /* enum thaw_trace_water: spheres (default) or metaballs */
+	int water;	 /* enum thaw_trace_water: metaballs (default) or spheres */
 	float sky_top[3], sky_bottom[3];
 	float ice_color[3];
 	float ice_transparency; /* alpha of Eq. 4.7: 1 = opaque, 0 = clear */

@@ -193,10 +193,10 @@ const struct scene_key scene_keys[] = {
 	{SEC_RENDER, "ior_water", KT_FLOAT, "", D(1.33), NULL,
 	 RANGE(THAW_TRACE_IOR_MIN, THAW_TRACE_IOR_MAX), AT(thaw_scene_render, ior_water),
 	 .help = "refractive index of the water particles"},
-	{SEC_RENDER, "water", KT_ENUM, "", D(0), "spheres", RANGE(0, 0),
+	{SEC_RENDER, "water", KT_ENUM, "", D(1), "metaballs", RANGE(0, 0),
 	 AT(thaw_scene_render, water), .names = water_looks,
-	 .help = "water particles as spheres (default; each its own surface) or metaballs (thesis "
-		 "4.2-4.3: one isosurface); every tracer draws both"},
+	 .help = "water particles as metaballs (default; thesis 4.2-4.3: one isosurface) or "
+		 "spheres (each its own surface); every tracer draws both"},
 	{SEC_RENDER, "sky_top", KT_VEC3, "", D(0.35, 0.5, 0.8), NULL, RANGE(0, 1e3),
 	 AT(thaw_scene_render, sky_top), .help = "sky colour at the zenith, linear RGB"},
 	{SEC_RENDER, "sky_bottom", KT_VEC3, "", D(0.9, 0.9, 0.95), NULL, RANGE(0, 1e3),
