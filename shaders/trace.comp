@@ -37,6 +37,7 @@ layout(std140, binding = 0) uniform Params {
 	ivec4 flags;  /* max_depth, refraction, floor, light_count */
 	vec4 water;   /* rgb albedo, a = alpha; ior in optics.w, shadow in shade.w */
 	ivec4 wcounts; /* sphere_count, sphere_node_count, metaballs: mb_pad's float bits, no BVH */
+	ivec4 samples; /* primary rays per pixel, simulation.seed's bits */
 	vec4 light_pos[THAW_MAX_LIGHTS];
 	vec4 light_col[THAW_MAX_LIGHTS];
 } P;
@@ -981,15 +982,45 @@ uint encode(float c)
 	return uint(c * 255.0 + 0.5);
 }
 
-/* Thesis 4.3, Eq. 4.7-4.9: one pixel = pinhole primary ray, trace(), encode. */
+/* Samples per pixel: trace_sample_offset in cl/shared/trace_ray.h;
+ * sample_hash is thaw_hash32 of cl/shared/kfn.h. */
+uint sample_hash(uint x)
+{
+	x ^= x >> 16;
+	x *= 0x9e3779b1u;
+	x ^= x >> 13;
+	x *= 0x85ebca77u;
+	x ^= x >> 16;
+	return x;
+}
+
+vec2 sample_offset(ivec2 px, int k)
+{
+	if (P.samples.x <= 1)
+		return vec2(0.5);
+	uint pix = uint(px.y) * uint(P.counts.x) + uint(px.x);
+	uint r1 = sample_hash(pix ^ sample_hash(uint(P.samples.y)));
+	uint r2 = sample_hash(r1);
+	return vec2(float((r1 + uint(k) * 3242174889u) >> 8),
+		    float((r2 + uint(k) * 2447445414u) >> 8)) * (1.0 / 16777216.0);
+}
+
+/* Thesis 4.3, Eq. 4.7-4.9: one pixel = pinhole primary rays (the centre, or
+ * render.samples jittered), trace(), their mean, encode. */
 void main()
 {
 	ivec2 px = ivec2(gl_GlobalInvocationID.xy);
 	if (px.x >= P.counts.x || px.y >= P.counts.y)
 		return;
-	float sx = 2.0 * (float(px.x) + 0.5) / float(P.counts.x) - 1.0;
-	float sy = 1.0 - 2.0 * (float(px.y) + 0.5) / float(P.counts.y);
-	vec3 d = normalize(P.cam_w.xyz + sx * P.cam_u.xyz + sy * P.cam_v.xyz);
-	vec3 c = trace(P.cam_pos.xyz, d);
+	int n = max(P.samples.x, 1);
+	vec3 sum = vec3(0.0);
+	for (int k = 0; k < n; k++) {
+		vec2 o = sample_offset(px, k);
+		float sx = 2.0 * (float(px.x) + o.x) / float(P.counts.x) - 1.0;
+		float sy = 1.0 - 2.0 * (float(px.y) + o.y) / float(P.counts.y);
+		vec3 d = normalize(P.cam_w.xyz + sx * P.cam_u.xyz + sy * P.cam_v.xyz);
+		sum += trace(P.cam_pos.xyz, d);
+	}
+	vec3 c = n > 1 ? sum * (1.0 / float(n)) : sum;
 	pixels[px.y * P.counts.x + px.x] = encode(c.r) | encode(c.g) << 8 | encode(c.b) << 16;
 }

@@ -6,6 +6,7 @@
  * instruction set, and the inputs at the edges (0 and 1 triangles, a 1x1
  * image, refused sizes and counts).
  */
+#include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -266,9 +267,103 @@ static void test_errors(void)
 	fx_mesh_free(&m);
 }
 
+/* 8-bit sRGB -> linear (IEC 61966-2-1), and back with rounding. */
+static double lin(int v)
+{
+	double c = v / 255.0;
+	return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
+}
+
+static int enc(double c)
+{
+	c = c < 0.0 ? 0.0 : c > 1.0 ? 1.0 : c;
+	c = c <= 0.0031308 ? 12.92 * c : 1.055 * pow(c, 1.0 / 2.4) - 0.055;
+	return (int)floor(c * 255.0 + 0.5);
+}
+
+/* Mean |difference| per channel, 8-bit levels. */
+static double mean_diff(const uint8_t *a, const uint8_t *b, size_t n)
+{
+	double sum = 0.0;
+	for (size_t i = 0; i < n; i++)
+		sum += abs((int)a[i] - (int)b[i]);
+	return sum / (double)n;
+}
+
+/* render.samples: the samples lie inside their pixel and are averaged in
+ * linear light, so n of them approach the pixel's mean over its area.
+ * Reference: the same frame at 8x the width and height, one sample at each
+ * sub-pixel's centre (the pinhole maps the 8x8 sub-pixels exactly onto the
+ * pixel), averaged in linear light.  16 jittered samples must be far closer
+ * to it than the centre ray; the CPU tracer draws them as the twin does,
+ * the same seed gives the same image and another seed another. */
+static void test_samples(void)
+{
+	enum { SS = 8 };
+	struct thaw_scene s;
+	struct fx_mesh m = {0};
+	struct thaw_error err = {0};
+	struct thaw_trace_cpu *t = NULL;
+	size_t n = 3 * (size_t)W * H;
+	uint8_t *big = malloc(n * SS * SS), *ref = malloc(n), *one = malloc(n), *many = malloc(n),
+		*again = malloc(n);
+	CHECK(big && ref && one && many && again);
+	CHECK(thaw_trace_cpu_create(NULL, &t, &err) == THAW_OK);
+	fx_mesh_full(&m);
+	struct thaw_trace_frame f = fx_frame(&m);
+
+	fx_scene_full(&s, W * SS, H * SS);
+	CHECK(thaw_trace_cpu_render(t, &s, &f, big, &err) == THAW_OK);
+	for (int y = 0; y < H; y++)
+		for (int x = 0; x < W; x++)
+			for (int ch = 0; ch < 3; ch++) {
+				double sum = 0.0;
+				for (int j = 0; j < SS; j++)
+					for (int i = 0; i < SS; i++)
+						sum += lin(big[3 * ((size_t)(y * SS + j) * W * SS +
+								    (size_t)(x * SS + i)) +
+							       ch]);
+				ref[3 * ((size_t)y * W + x) + ch] = (uint8_t)enc(sum / (SS * SS));
+			}
+
+	fx_scene_full(&s, W, H);
+	CHECK(thaw_trace_cpu_render(t, &s, &f, one, &err) == THAW_OK);
+	s.render.samples = 16;
+	CHECK(thaw_trace_cpu_render(t, &s, &f, many, &err) == THAW_OK);
+	struct thaw_trace_cpu_stats st;
+	thaw_trace_cpu_stats(t, &st);
+	CHECK(st.rays[THAW_TRACE_RAY_PRIMARY] == 16 * W * H);
+	double e1 = mean_diff(one, ref, n), e16 = mean_diff(many, ref, n);
+	fprintf(stderr,
+		"samples against an %dx%d supersampled reference: 1: %.3f, 16: %.3f levels\n", SS,
+		SS, e1, e16);
+	CHECK(e16 < 0.35 * e1);
+	CHECK(thaw_trace_cpu_render(t, &s, &f, again, &err) == THAW_OK);
+	CHECK(memcmp(many, again, n) == 0);
+	s.simulation.seed = 7;
+	CHECK(thaw_trace_cpu_render(t, &s, &f, again, &err) == THAW_OK);
+	CHECK(memcmp(many, again, n) != 0);
+	CHECK(mean_diff(again, ref, n) < 0.35 * e1);
+
+	s.render.samples = 4;
+	check_same(&s, &f, "4 samples a pixel");
+	s.render.samples = THAW_TRACE_MAX_SAMPLES + 1;
+	CHECK(thaw_trace_cpu_render(t, &s, &f, again, &err) == THAW_ERR_RANGE);
+	CHECK(!strcmp(err.key, "render.samples"));
+
+	thaw_trace_cpu_destroy(t);
+	fx_mesh_free(&m);
+	free(big);
+	free(ref);
+	free(one);
+	free(many);
+	free(again);
+}
+
 int main(void)
 {
 	test_scenes();
+	test_samples();
 	test_lbvh();
 	test_errors();
 	if (thaw_test_failures)

@@ -185,6 +185,9 @@ static void test_compare(struct thaw_gl *gl)
 	f.verts = &vb;
 	f.nodes = &nb;
 	check_same(gl, &s, &f, "full (refraction, reflection, floor, shadows)");
+	s.render.samples = 4; /* jittered, at the twin's offsets */
+	check_same(gl, &s, &f, "full, 4 samples a pixel");
+	s.render.samples = 1;
 
 	s.render.ice_transparency = 1.0f; /* refraction compiled out */
 	check_same(gl, &s, &f, "opaque");

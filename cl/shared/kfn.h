@@ -96,6 +96,19 @@ THAW_KFN thaw_f3 thaw_f3_normalize(thaw_f3 a)
 	return l > 0.0f ? thaw_f3_scale(a, 1.0f / l) : a;
 }
 /* Load/store from a packed float array (3 floats per element). */
+/* A 32-bit integer mix (xorshift-multiply rounds): good enough to jitter
+ * photon strata and pixel samples, identical in C, OpenCL C and GLSL
+ * (shaders/trace.comp, sample_hash) because unsigned arithmetic wraps. */
+THAW_KFN thaw_u32 thaw_hash32(thaw_u32 x)
+{
+	x ^= x >> 16;
+	x *= 0x9e3779b1u;
+	x ^= x >> 13;
+	x *= 0x85ebca77u;
+	x ^= x >> 16;
+	return x;
+}
+
 THAW_KFN thaw_f3 thaw_f3_load(const THAW_GLOBAL float *p, thaw_u32 i)
 {
 	return thaw_f3_make(p[3 * i], p[3 * i + 1], p[3 * i + 2]);

@@ -42,18 +42,6 @@ struct thaw_photon_grid {
 	thaw_i32 pad;
 };
 
-/* A 32-bit integer mix (xorshift-multiply rounds): good enough to jitter
- * strata, identical in C and OpenCL C because unsigned arithmetic wraps. */
-THAW_KFN thaw_u32 thaw_photon_hash(thaw_u32 x)
-{
-	x ^= x >> 16;
-	x *= 0x9e3779b1u;
-	x ^= x >> 13;
-	x *= 0x85ebca77u;
-	x ^= x >> 16;
-	return x;
-}
-
 /* min and max by comparison (no libm call in C; no NaN can reach them). */
 THAW_KFN float thaw_photon_min(float a, float b)
 {
@@ -120,9 +108,9 @@ THAW_KFN void thaw_photon_emit(const struct thaw_photon_source *src, thaw_u32 p,
 {
 	thaw_u32 a = p % src->n_a, b = p / src->n_a;
 	if (src->shape == THAW_PHOTON_RECTANGLE) {
-		thaw_u32 h = thaw_photon_hash(src->key);
+		thaw_u32 h = thaw_hash32(src->key);
 		float fa = ((float)a + thaw_photon_unit(h)) * src->inv_a;
-		thaw_u32 h2 = thaw_photon_hash(h ^ 0x68bc21ebu);
+		thaw_u32 h2 = thaw_hash32(h ^ 0x68bc21ebu);
 		float fb = ((float)b + thaw_photon_unit(h2)) * src->inv_b;
 		*pos = thaw_f3_make(src->c[0] + fa * src->u[0] + fb * src->v[0],
 				    src->c[1] + fa * src->u[1] + fb * src->v[1],
@@ -130,9 +118,9 @@ THAW_KFN void thaw_photon_emit(const struct thaw_photon_source *src, thaw_u32 p,
 		*dir = thaw_f3_make(src->n[0], src->n[1], src->n[2]);
 		return;
 	}
-	thaw_u32 h = thaw_photon_hash(src->key ^ thaw_photon_hash(p));
+	thaw_u32 h = thaw_hash32(src->key ^ thaw_hash32(p));
 	float turns = ((float)a + thaw_photon_unit(h)) * src->inv_a;
-	float u = -1.0f + 2.0f * (((float)b + thaw_photon_unit(thaw_photon_hash(h))) * src->inv_b);
+	float u = -1.0f + 2.0f * (((float)b + thaw_photon_unit(thaw_hash32(h))) * src->inv_b);
 	float ring = sqrtf(thaw_photon_max(1.0f - u * u, 0.0f));
 	float c, s;
 	thaw_photon_turn(turns, &c, &s);

@@ -765,18 +765,48 @@ THAW_KFN uint8_t encode(float c)
 	return (uint8_t)(c * 255.0f + 0.5f);
 }
 
-/* One pixel (thesis 4.3, Eq. 4.7-4.9): the pinhole's primary ray through
- * the centre of pixel (x, y), trace(), encode; rgb gets 3 bytes. */
+/* Samples per pixel (render.samples, docs/trace.md): sample k of n > 1
+ * sits at the fractional parts of r + k (a1, a2), the R2 sequence (a the
+ * inverse powers of the plastic number) rotated by r, a hash of the pixel
+ * and simulation.seed.  Fixed point in 32 bits, so every tracer puts the
+ * samples at the same floats; one sample is the pixel's centre. */
+#define TRACE_R2_A1 3242174889u /* 2^32 / 1.32471795724... */
+#define TRACE_R2_A2 2447445414u /* 2^32 / 1.32471795724...^2 */
+
+/* Offsets in [0, 1) of sample k in pixel (x, y), 24 bits each. */
+THAW_KFN void trace_sample_offset(THAW_GLOBAL const struct thaw_trace_params *P, int x, int y,
+				  int k, float *ox, float *oy)
+{
+	if (P->samples[0] <= 1) {
+		*ox = *oy = 0.5f;
+		return;
+	}
+	thaw_u32 pix = (thaw_u32)y * (thaw_u32)P->counts[0] + (thaw_u32)x;
+	thaw_u32 r1 = thaw_hash32(pix ^ thaw_hash32((thaw_u32)P->samples[1]));
+	thaw_u32 r2 = thaw_hash32(r1);
+	*ox = (float)((r1 + (thaw_u32)k * TRACE_R2_A1) >> 8) * (1.0f / 16777216.0f);
+	*oy = (float)((r2 + (thaw_u32)k * TRACE_R2_A2) >> 8) * (1.0f / 16777216.0f);
+}
+
+/* One pixel (thesis 4.3, Eq. 4.7-4.9): the pinhole's primary rays through
+ * pixel (x, y) (its centre, or render.samples jittered), trace(), their
+ * mean in linear light, encode; rgb gets 3 bytes. */
 THAW_KFN void trace_pixel(const struct trace_ctx *c, int x, int y, THAW_GLOBAL uint8_t *rgb)
 {
 	THAW_GLOBAL const struct thaw_trace_params *P = c->p;
-	const int w = P->counts[0], h = P->counts[1];
-	float sx = 2.0f * ((float)x + 0.5f) / (float)w - 1.0f;
-	float sy = 1.0f - 2.0f * ((float)y + 0.5f) / (float)h;
-	thaw_f3 d = thaw_f3_normalize(
-		thaw_f3_add(thaw_f3_add(v3(P->cam_w), thaw_f3_scale(v3(P->cam_u), sx)),
-			    thaw_f3_scale(v3(P->cam_v), sy)));
-	thaw_f3 col = trace(c, v3(P->cam_pos), d);
+	const int w = P->counts[0], h = P->counts[1], n = P->samples[0] > 1 ? P->samples[0] : 1;
+	thaw_f3 sum = thaw_f3_make(0.0f, 0.0f, 0.0f);
+	for (int k = 0; k < n; k++) {
+		float ox, oy;
+		trace_sample_offset(P, x, y, k, &ox, &oy);
+		float sx = 2.0f * ((float)x + ox) / (float)w - 1.0f;
+		float sy = 1.0f - 2.0f * ((float)y + oy) / (float)h;
+		thaw_f3 d = thaw_f3_normalize(
+			thaw_f3_add(thaw_f3_add(v3(P->cam_w), thaw_f3_scale(v3(P->cam_u), sx)),
+				    thaw_f3_scale(v3(P->cam_v), sy)));
+		sum = thaw_f3_add(sum, trace(c, v3(P->cam_pos), d));
+	}
+	thaw_f3 col = n > 1 ? thaw_f3_scale(sum, 1.0f / (float)n) : sum;
 	rgb[0] = encode(col.x);
 	rgb[1] = encode(col.y);
 	rgb[2] = encode(col.z);

@@ -84,6 +84,7 @@ struct thaw_scene_light {
 struct thaw_scene_render {
 	int width, height;
 	int max_depth;	 /* reflection/refraction bounces */
+	int samples;	 /* primary rays per pixel: 1 at the centre, else jittered */
 	float ior_ice;	 /* 1.31 */
 	float ior_water; /* 1.33 */
 	int water;	 /* enum thaw_trace_water: metaballs (default) or spheres */

@@ -53,7 +53,8 @@
 #include "thaw/scene.h"
 
 /* Deepest render.max_depth accepted (the ray stack has one slot per level). */
-#define THAW_TRACE_MAX_DEPTH 16
+#define THAW_TRACE_MAX_DEPTH   16
+#define THAW_TRACE_MAX_SAMPLES 256 /* render.samples: primary rays per pixel */
 /* The rest of what the tracers accept of a scene (its render.* and
  * camera.fov_deg keys take the same limits): image sides in pixels, the
  * refractive indices, the vertical field of view in degrees. */

@@ -187,6 +187,10 @@ const struct scene_key scene_keys[] = {
 	 AT(thaw_scene_render, height), .help = "image height"},
 	{SEC_RENDER, "max_depth", KT_INT, "", D(4), NULL, RANGE(0, THAW_TRACE_MAX_DEPTH),
 	 AT(thaw_scene_render, max_depth), .help = "reflection/refraction bounces"},
+	{SEC_RENDER, "samples", KT_INT, "", D(1), NULL, RANGE(1, THAW_TRACE_MAX_SAMPLES),
+	 AT(thaw_scene_render, samples),
+	 .help = "primary rays per pixel, averaged: 1 through the pixel's centre, more "
+		 "jittered (a rotated R2 sequence, fixed by simulation.seed)"},
 	{SEC_RENDER, "ior_ice", KT_FLOAT, "", D(1.31), NULL,
 	 RANGE(THAW_TRACE_IOR_MIN, THAW_TRACE_IOR_MAX), AT(thaw_scene_render, ior_ice),
 	 .help = "refractive index C_t of Eq. 4.9"},

@@ -136,6 +136,6 @@ enum thaw_status thermal_photon_plan(const struct thermal_material *mat,
 
 uint32_t thermal_photon_key(const struct thermal_plan *plan, int s, unsigned step)
 {
-	uint32_t source = thaw_photon_hash(0x5bd1e995u + (uint32_t)s);
-	return thaw_photon_hash(plan->seed ^ thaw_photon_hash(step ^ source));
+	uint32_t source = thaw_hash32(0x5bd1e995u + (uint32_t)s);
+	return thaw_hash32(plan->seed ^ thaw_hash32(step ^ source));
 }

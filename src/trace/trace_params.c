@@ -79,6 +79,10 @@ static enum thaw_status check_scene(const struct thaw_scene *s, struct thaw_erro
 	if (r->height < 1 || r->height > THAW_TRACE_MAX_SIDE)
 		return range(s, err, "render.height", "must be in [1, %d], got %d",
 			     THAW_TRACE_MAX_SIDE, r->height);
+	/* 0 (a scene made in code and cleared) means one sample */
+	if (r->samples < 0 || r->samples > THAW_TRACE_MAX_SAMPLES)
+		return range(s, err, "render.samples", "must be in [1, %d], got %d",
+			     THAW_TRACE_MAX_SAMPLES, r->samples);
 	if (r->max_depth < 0 || r->max_depth > THAW_TRACE_MAX_DEPTH)
 		return range(s, err, "render.max_depth", "must be in [0, %d], got %d",
 			     THAW_TRACE_MAX_DEPTH, r->max_depth);
@@ -172,6 +176,8 @@ enum thaw_status thaw_trace_params_setup(const struct thaw_scene *s,
 	put3(p->water, thaw_f3_make(THAW_TRACE_WATER_TINT), THAW_TRACE_WATER_ALPHA);
 	p->wcounts[0] = f ? (int32_t)f->sphere_count : 0;
 	p->wcounts[1] = f ? (int32_t)f->sphere_node_count : 0;
+	p->samples[0] = r->samples > 0 ? r->samples : 1;
+	p->samples[1] = (int32_t)s->simulation.seed;
 	for (i = 0; i < s->light_count; i++) {
 		const struct thaw_scene_light *l = &s->lights[i];
 		put3(p->light_pos[i], get3(l->position), 0.0f);

@@ -43,11 +43,12 @@ struct thaw_trace_params {
 			     * metaballs: the float bits of the LBVH boxes' growth
 			     * (sqrt 3 - 1) max r, and metaball_no_bvh (the C twin
 			     * keeps both in struct trace_ctx, 0 here) */
+	int32_t samples[4]; /* primary rays per pixel, simulation.seed's bits, 0, 0 */
 	float light_pos[THAW_SCENE_MAX_LIGHTS][4];
 	float light_col[THAW_SCENE_MAX_LIGHTS][4]; /* rgb = color * intensity */
 };
 
-_Static_assert(sizeof(struct thaw_trace_params) == (16 + 2 * THAW_SCENE_MAX_LIGHTS) * 16,
+_Static_assert(sizeof(struct thaw_trace_params) == (17 + 2 * THAW_SCENE_MAX_LIGHTS) * 16,
 	       "struct thaw_trace_params must stay vec4-only to match std140");
 
 /** Validate scene and frame counts (f may be NULL: counts 0) and fill *p.
