@@ -56,6 +56,24 @@ subdir('src/trace')
 subdir('src/image')
 subdir('src/pipeline')
 subdir('src/cli')
+# `meson install`: the command, its man page, and the shipped scenes with the
+# models they name under <datadir>/thaw (docs/install.md).  A scene path that
+# is not found as given is looked up there, found from the executable's own
+# folder (so a copy installed with --destdir or moved as a tree still works),
+# then at the configured absolute path.
+thaw_datadir = get_option('prefix') / get_option('datadir') / 'thaw'
+thaw_bindir = get_option('bindir')
+thaw_data_rel = ''
+if not thaw_bindir.startswith('/') and not get_option('datadir').startswith('/')
+  foreach part : thaw_bindir.split('/')
+    thaw_data_rel += '../'
+  endforeach
+  thaw_data_rel += get_option('datadir') / 'thaw'
+endif
 thaw_exe = executable('thaw', thaw_cli_src, include_directories: thaw_inc,
-  dependencies: thaw_cli_deps, install: true)
+  dependencies: thaw_cli_deps, install: true,
+  c_args: ['-DTHAW_DATADIR="' + thaw_datadir + '"', '-DTHAW_DATADIR_REL="' + thaw_data_rel + '"'])
+install_man('docs/thaw.1')
+install_subdir('scenes', install_dir: get_option('datadir') / 'thaw')
+install_subdir('models', install_dir: get_option('datadir') / 'thaw')
 subdir('tests')

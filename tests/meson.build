@@ -85,6 +85,12 @@ test('resume', python, args: [files('resume_test.py'), thaw_exe.full_path()],
 test('scene_limits', python, args: [files('scene_limits_test.py'), thaw_exe.full_path()],
   depends: thaw_exe, suite: 'unit', env: test_env, timeout: 600,
   workdir: meson.project_build_root())
+# meson install into a scratch folder: the installed thaw finds its scenes
+# and models under share/thaw from anywhere; the man page names every
+# command, option and exit status (issue 16).
+test('install', python, args: [files('install_test.py'), meson.project_build_root(),
+  meson.project_source_root()], depends: thaw_exe, suite: 'unit', env: test_env,
+  timeout: 300)
 
 # Formatting: the tree as clang-format-14 writes it (.clang-format).
 test('format', find_program('sh'), args: [files('format_test.sh')], suite: 'unit',

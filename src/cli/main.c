@@ -11,6 +11,8 @@
  * 3 no usable device or a runtime failure.
  */
 #include <getopt.h>
+#include <limits.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -57,6 +59,9 @@ static const char usage[] =
 	"  -q, --quiet            print nothing but errors\n"
 	"  -v, --verbose          print devices, sharing path and set-up details\n"
 	"\n"
+	"a relative SCENE not found as given is looked up in the installed copy\n"
+	"(share/thaw: scenes/*.json and the models they name); man thaw has the rest\n"
+	"\n"
 	"exit status: 0 success, 2 bad input, 3 no usable device or a runtime failure\n";
 
 static int fail_usage(const char *fmt, const char *arg)
@@ -65,6 +70,31 @@ static int fail_usage(const char *fmt, const char *arg)
 	fprintf(stderr, fmt, arg);
 	fprintf(stderr, " (see thaw --help)\n");
 	return 2;
+}
+
+/* A scene path as given if there is a file there; else, if it is relative,
+ * the installed copy's (meson.build: <datadir>/thaw, reached from the
+ * executable's folder, then at the configured prefix), so `thaw run
+ * scenes/bunny.json` works from anywhere once installed.  Not found at all:
+ * the path as given, which the scene loader's error then names. */
+static const char *find_scene(const char *path, char *buf, size_t cap)
+{
+	if (access(path, F_OK) == 0 || path[0] == '/')
+		return path;
+	char exe[PATH_MAX];
+	ssize_t n = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
+	if (n > 0 && THAW_DATADIR_REL[0]) {
+		exe[n] = '\0';
+		char *slash = strrchr(exe, '/');
+		if (slash) {
+			*slash = '\0';
+			snprintf(buf, cap, "%s/%s/%s", exe, THAW_DATADIR_REL, path);
+			if (access(buf, R_OK) == 0)
+				return buf;
+		}
+	}
+	snprintf(buf, cap, "%s/%s", THAW_DATADIR, path);
+	return access(buf, R_OK) == 0 ? buf : path;
 }
 
 /* The exit status follows the status returned, never only the error's
@@ -200,6 +230,9 @@ int main(int argc, char **argv)
 
 	struct thaw_error err = {0};
 	struct thaw_scene *scene = NULL;
+	char found[PATH_MAX + 64];
+	if (scene_path)
+		scene_path = find_scene(scene_path, found, sizeof(found));
 	enum thaw_status st = scene_path ? thaw_scene_load(scene_path, &scene, &err)
 					 : thaw_scene_default(&scene, &err);
 	if (st)
