@@ -33,6 +33,16 @@ __kernel void surface_field(const struct thaw_surface_k k, const uint nverts,
 	field[v] = thaw_surface_field_at(&k, v, cell, strength);
 }
 
+/* One axis of the normals' blur (no equation: docs/surface.md, "Normals"). */
+__kernel void surface_blur(const struct thaw_surface_k k, const uint nverts, const int axis,
+			   __global const float *src, __global float *dst)
+{
+	uint v = get_global_id(0);
+	if (v >= nverts)
+		return;
+	dst[v] = thaw_surface_blur_at(&k, v, axis, src);
+}
+
 /* Triangles per cell (case table lookup, no equation); counts[ncells] = 0
  * so that the exclusive scan leaves the total in offsets[ncells]. */
 __kernel void surface_count(const struct thaw_surface_k k, const uint ncells,
@@ -46,14 +56,15 @@ __kernel void surface_count(const struct thaw_surface_k k, const uint ncells,
 }
 
 /* The triangles of each cell at its scanned offset (no equation: table and
- * edge interpolation). */
+ * edge interpolation); normals from nfield. */
 __kernel void surface_emit(const struct thaw_surface_k k, const uint ncells,
-			   __global const float *field, __global const int *table,
-			   __global const uint *offsets, __global float *verts)
+			   __global const float *field, __global const float *nfield,
+			   __global const int *table, __global const uint *offsets,
+			   __global float *verts)
 {
 	uint c = get_global_id(0);
 	if (c >= ncells || offsets[c + 1] == offsets[c])
 		return;
-	thaw_surface_emit_cell(&k, field, table, c,
+	thaw_surface_emit_cell(&k, field, nfield, table, c,
 			       verts + (size_t)offsets[c] * THAW_SURFACE_FLOATS_PER_TRI);
 }

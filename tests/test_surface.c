@@ -3,6 +3,7 @@
  * closedness and orientation of what it extracts, the derived iso value,
  * and the thesis's shrinking (Eq. 3.16-3.19).
  */
+#include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -31,6 +32,12 @@
  * crossing by that much of a spacing; 1e-5 h is far above, far below any
  * real shift. */
 #define WATER_POS_TOL 1e-5
+/* The default normals' mean angle to the analytic normal, against the raw
+ * -grad Phi's: at most this share of it (measured in test_normals). */
+#define NORMAL_GAIN 0.7
+/* A flat face of untouched ice: the field is symmetric about every column,
+ * so both normals are the face's up to rounding (degrees). */
+#define NORMAL_FLAT_TOL 0.01
 /* Unit normals are normalized in float: 1e-5 is some 100 ulp. */
 #define NORMAL_LEN_TOL 1e-5
 
@@ -232,7 +239,7 @@ static void test_crack_free(void)
 		float *v = NULL;
 		uint32_t n = 0;
 		struct thaw_mesh *m = NULL;
-		CHECK(surface_march_ref(&k, field, t, &v, &n, NULL) == THAW_OK);
+		CHECK(surface_march_ref(&k, field, field, t, &v, &n, NULL) == THAW_OK);
 		if (n == 0)
 			continue;
 		CHECK(thaw_surface_weld(v, n, &m, NULL) == THAW_OK);
@@ -327,6 +334,136 @@ static void test_sphere(void)
 		free(v);
 	}
 	ice_release(ice);
+}
+
+/* Mean angle (degrees) between the soup's normals and an analytic normal:
+ * the sphere's radial direction from centre c (box 0), or the outward
+ * normal of the face of the box (centre c, half-size half) the vertex is
+ * nearest to (box 1), over the vertices at least edge from the box's
+ * edges (0: all of them). */
+static double normal_error(const float *v, uint32_t n, const double c[3], int box, double half,
+			   double edge)
+{
+	double sum = 0.0;
+	long count = 0;
+	for (size_t i = 0; i < 3 * (size_t)n; i++) {
+		const float *p = v + THAW_VERTEX_FLOATS * i;
+		double a[3], len = 0.0, dot = 0.0, side = 0.0;
+		int far = 0;
+		for (int k = 0; k < 3; k++) {
+			a[k] = p[k] - c[k];
+			if (fabs(a[k]) > fabs(a[far]))
+				far = k;
+		}
+		for (int k = 0; k < 3; k++)
+			side = k != far && fabs(a[k]) > side ? fabs(a[k]) : side;
+		if (box && half - side < edge)
+			continue;
+		if (box)
+			for (int k = 0; k < 3; k++)
+				a[k] = k == far ? (a[k] > 0.0 ? 1.0 : -1.0) : 0.0;
+		for (int k = 0; k < 3; k++)
+			len += a[k] * a[k];
+		for (int k = 0; k < 3; k++)
+			dot += a[k] / sqrt(len) * p[3 + k];
+		sum += acos(fmin(fmax(dot, -1.0), 1.0)) * 180.0 / 3.14159265358979323846;
+		count++;
+	}
+	return count ? sum / (double)count : 0.0;
+}
+
+/* The normals' blur (docs/surface.md, "Normals") moves no vertex: every
+ * position is bit for bit the raw extraction's, whatever sigma. */
+static void check_same_positions(const float *a, const float *b, uint32_t n)
+{
+	int moved = 0;
+	for (size_t i = 0; i < 3 * (size_t)n; i++)
+		moved += memcmp(a + THAW_VERTEX_FLOATS * i, b + THAW_VERTEX_FLOATS * i,
+				3 * sizeof(float)) != 0;
+	CHECK(moved == 0);
+}
+
+/* Ice for test_normals: a voxelized sphere of radius 7 h or 11 h on a 26^3
+ * lattice, or an untouched 16^3 block (shape 2); c its centre. */
+static struct thaw_ice *normals_ice(int shape, double c[3])
+{
+	struct thaw_ice *ice = ice_new(26, 26, 26, 0.005f);
+	double r = shape == 0 ? 7.0 : 11.0;
+	for (int a = 0; a < 3; a++)
+		c[a] = ice->origin[a] + 13.0 * ice->h;
+	for (int z = 0; z < 26; z++)
+		for (int y = 0; y < 26; y++)
+			for (int x = 0; x < 26; x++) {
+				double dx = x - 12.5, dy = y - 12.5, dz = z - 12.5;
+				int in = shape == 2 ? x >= 5 && x < 21 && y >= 5 && y < 21 &&
+							      z >= 5 && z < 21
+						    : dx * dx + dy * dy + dz * dz < r * r;
+				if (in)
+					ice_add(ice, x, y, z);
+			}
+	return ice;
+}
+
+/* The default normals against the raw -grad Phi, c = 1 and 2: on every
+ * shape the positions are the raw extraction's bit for bit; on the
+ * spheres the mean angle to the radial normal is at most NORMAL_GAIN of
+ * the raw one's; on the block's faces, 4 voxels or more from an edge,
+ * both are exact (below NORMAL_FLAT_TOL).  Near the block's edges the
+ * blur turns the normals over a wider band than the raw field's rounding:
+ * the sweep printed over sigma measures it (docs/surface.md's table). */
+static void test_normals(void)
+{
+	const float sigmas[] = {THAW_SURFACE_RAW_NORMALS, 0.5f, 0.75f, 1.0f, 1.5f, 2.0f};
+	const int ns = (int)(sizeof(sigmas) / sizeof(sigmas[0]));
+	const char *names[] = {"sphere r 7h", "sphere r 11h", "16^3 block", "16^3 block faces"};
+	for (int shape = 0; shape < 4; shape++) {
+		double c[3];
+		struct thaw_ice *ice = normals_ice(shape < 3 ? shape : 2, c);
+		double h = ice->h, edge = shape == 3 ? 4.0 * h : 0.0;
+		for (int cpv = 1; cpv <= 2; cpv++) {
+			float *raw = NULL;
+			uint32_t nraw = 0;
+			double err_raw = 0.0, err_def = 0.0;
+			fprintf(stderr, "normals, %s, c = %d: mean angle to the analytic normal",
+				names[shape], cpv);
+			for (int i = -1; i < ns; i++) {
+				float *v = NULL;
+				uint32_t n = 0;
+				float sg = i < 0 ? 0.0f : sigmas[i];
+				CHECK(thaw_surface_extract_ref(
+					      ice,
+					      &(struct thaw_surface_params){.cells_per_voxel = cpv,
+									    .normal_sigma = sg},
+					      &v, &n, NULL, NULL) == THAW_OK);
+				double e = normal_error(v, n, c, shape >= 2, 8.0 * h, edge);
+				if (i < 0) {
+					err_def = e;
+				} else if (i == 0) {
+					err_raw = e;
+					raw = v;
+					nraw = n;
+					v = NULL;
+				} else {
+					CHECK(n == nraw);
+					if (n == nraw)
+						check_same_positions(raw, v, n);
+				}
+				if (i >= 0)
+					fprintf(stderr, "%s %s %.3f deg", i ? "," : "",
+						i ? "" : "raw", e);
+				if (i > 0)
+					fprintf(stderr, " (%g)", (double)sigmas[i]);
+				free(v);
+			}
+			fprintf(stderr, "\n");
+			if (shape < 2)
+				CHECK(err_def < NORMAL_GAIN * err_raw);
+			if (shape == 3)
+				CHECK(err_def < NORMAL_FLAT_TOL && err_raw < NORMAL_FLAT_TOL);
+			free(raw);
+		}
+		ice_release(ice);
+	}
 }
 
 /* A ragged blob, partly melted, some particles gone: still closed, outward. */
@@ -446,6 +583,10 @@ static void test_bad_input(void)
 				       &n, NULL, NULL) == THAW_ERR_RANGE);
 	CHECK(thaw_surface_extract_ref(ice, &(struct thaw_surface_params){.iso = -1.0f}, &v, &n,
 				       NULL, NULL) == THAW_ERR_RANGE);
+	CHECK(thaw_surface_extract_ref(ice, &(struct thaw_surface_params){.normal_sigma = 0.1f}, &v,
+				       &n, NULL, NULL) == THAW_ERR_RANGE);
+	CHECK(thaw_surface_extract_ref(ice, &(struct thaw_surface_params){.normal_sigma = 2.5f}, &v,
+				       &n, NULL, NULL) == THAW_ERR_RANGE);
 	ice->latent_heat = 0.0f;
 	CHECK(thaw_surface_extract_ref(ice, NULL, &v, &n, NULL, NULL) == THAW_ERR_RANGE);
 	ice->latent_heat = 333550.0f;
@@ -480,6 +621,7 @@ int main(void)
 	test_weld();
 	test_cube();
 	test_sphere();
+	test_normals();
 	test_blob();
 	test_shrink();
 	test_water();

@@ -2,9 +2,10 @@
  * surface.h — per-element maths of the marching-cubes stage (thesis 3.6),
  * shared by cl/surface.cl and src/surface/surface_ref.c.
  *
- * Four per-element functions, each run once per particle, vertex or cell:
+ * Five per-element functions, each run once per particle, vertex or cell:
  *   thaw_surface_particle  a particle's strength E_j (Eq. 3.17-3.19)
  *   thaw_surface_field_at  the potential field at a grid vertex (Eq. 3.16)
+ *   thaw_surface_blur_at   one axis of the Gaussian blur under the normals
  *   thaw_surface_tri_count triangles of one cell (table lookup)
  *   thaw_surface_emit_cell those triangles, 18 floats each, into the soup
  *
@@ -43,6 +44,13 @@ typedef uint8_t thaw_surface_u8;
  * position cannot fold two edges into one (a zero-area triangle). */
 #define THAW_SURFACE_T_MIN 1.0e-4f
 
+/* The normals' blur (docs/surface.md, "Normals"): a Gaussian of sigma
+ * voxel sizes, truncated at 3 sigma, one axis at a time.  nw[0..nradius]
+ * are its weights at 0, 1, ... grid spacings from the centre (normalized
+ * so that the 2 nradius + 1 taps sum to 1); nradius 0 is no blur, the
+ * normals then coming from Phi itself. */
+#define THAW_SURFACE_MAX_NRADIUS 24
+
 /* Everything the kernels need, computed once by surface_setup() for both
  * paths.  Only 4-byte scalars, so host and device layouts agree. */
 struct thaw_surface_k {
@@ -57,6 +65,9 @@ struct thaw_surface_k {
 	float iso;	    /* inside where field >= iso */
 	float inv_e_total;  /* 1 / (L rho h^3), 1/J (Eq. 3.8, 3.9) */
 	float inv_vd;	    /* 1 / h^3, 1/m^3: V_d of Eq. 3.19 */
+	thaw_i32 nradius;   /* the normals' blur: taps each side, 0 = none */
+	/* its weights, centre first */
+	float nw[THAW_SURFACE_MAX_NRADIUS + 1];
 };
 
 /* Eq. 3.17-3.19: strength of one particle.  E_ratio (Eq. 3.8) is clamped
@@ -137,6 +148,30 @@ THAW_KFN float thaw_surface_field_at(const struct thaw_surface_k *k, thaw_u32 v,
 	return sqrtf(sum);
 }
 
+/* The normals' field, one axis at a time: src blurred along axis at grid
+ * vertex v with the weights nw (docs/surface.md, "Normals").  Outside the
+ * grid the field is 0 (it is 0 on the grid's border already).  Three calls
+ * per vertex, x then y then z, make the separable 3D Gaussian; the taps
+ * are summed from -nradius up, in the same order in both paths. */
+THAW_KFN float thaw_surface_blur_at(const struct thaw_surface_k *k, thaw_u32 v, thaw_i32 axis,
+				    const THAW_GLOBAL float *src)
+{
+	thaw_i32 p[3];
+	p[0] = (thaw_i32)(v % (thaw_u32)k->dims[0]);
+	p[1] = (thaw_i32)(v / (thaw_u32)k->dims[0] % (thaw_u32)k->dims[1]);
+	p[2] = (thaw_i32)(v / ((thaw_u32)k->dims[0] * (thaw_u32)k->dims[1]));
+	thaw_i32 stride = axis == 0 ? 1 : axis == 1 ? k->dims[0] : k->dims[0] * k->dims[1];
+	float sum = 0.0f;
+	for (thaw_i32 i = -k->nradius; i <= k->nradius; i++) {
+		thaw_i32 q = p[axis] + i;
+		if (q < 0 || q >= k->dims[axis])
+			continue;
+		/* the index fits (q is on the grid); unsigned wrap-around gets it */
+		sum += k->nw[i < 0 ? -i : i] * src[v + (thaw_u32)i * (thaw_u32)stride];
+	}
+	return sum;
+}
+
 /* Grid vertex index of corner c of cell (cx, cy, cz). */
 THAW_KFN thaw_u32 thaw_surface_corner_vertex(const struct thaw_surface_k *k, thaw_i32 cx,
 					     thaw_i32 cy, thaw_i32 cz, thaw_i32 c)
@@ -203,11 +238,13 @@ THAW_KFN float thaw_surface_diff(const struct thaw_surface_k *k, const THAW_GLOB
 }
 
 /* Write the 6 floats of the surface point on edge e of a cell.  The point
- * is computed from global grid indices, lower end first, so every cell
- * sharing the edge writes the same bits (welding relies on that).  The
- * normal is -grad Phi by central differences, blended along the edge. */
+ * is computed from field (Phi) and global grid indices, lower end first,
+ * so every cell sharing the edge writes the same bits (welding relies on
+ * that).  The normal is -grad of nfield (Phi blurred, or Phi itself) by
+ * central differences, blended along the edge at the point's t. */
 THAW_KFN void thaw_surface_edge_vertex(const struct thaw_surface_k *k,
-				       const THAW_GLOBAL float *field, thaw_i32 cx, thaw_i32 cy,
+				       const THAW_GLOBAL float *field,
+				       const THAW_GLOBAL float *nfield, thaw_i32 cx, thaw_i32 cy,
 				       thaw_i32 cz, thaw_i32 e, THAW_GLOBAL float *out)
 {
 	thaw_i32 axis = e >> 2, lo = thaw_surface_edge_lo(e), hi = lo | 1 << axis;
@@ -221,8 +258,8 @@ THAW_KFN void thaw_surface_edge_vertex(const struct thaw_surface_k *k,
 	for (thaw_i32 i = 0; i < 3; i++) {
 		float ki = i == axis ? (float)a[i] + t : (float)a[i];
 		pos[i] = k->gorigin[i] + ki * k->spacing;
-		float ga = thaw_surface_diff(k, field, a[0], a[1], a[2], i);
-		float gb = thaw_surface_diff(k, field, b[0], b[1], b[2], i);
+		float ga = thaw_surface_diff(k, nfield, a[0], a[1], a[2], i);
+		float gb = thaw_surface_diff(k, nfield, b[0], b[1], b[2], i);
 		grad[i] = ga + t * (gb - ga);
 	}
 	thaw_f3 n = thaw_f3_make(-grad[0], -grad[1], -grad[2]);
@@ -246,8 +283,10 @@ THAW_KFN void thaw_surface_edge_vertex(const struct thaw_surface_k *k,
 	out[5] = n.z;
 }
 
-/* The triangles of one cell, in table order, at out (18 floats each). */
+/* The triangles of one cell, in table order, at out (18 floats each):
+ * positions from field, normals from nfield. */
 THAW_KFN void thaw_surface_emit_cell(const struct thaw_surface_k *k, const THAW_GLOBAL float *field,
+				     const THAW_GLOBAL float *nfield,
 				     const THAW_GLOBAL thaw_i32 *table, thaw_u32 cell,
 				     THAW_GLOBAL float *out)
 {
@@ -257,7 +296,7 @@ THAW_KFN void thaw_surface_emit_cell(const struct thaw_surface_k *k, const THAW_
 		table + thaw_surface_case(k, field, cell) * THAW_SURFACE_STRIDE;
 	thaw_i32 n = row[0];
 	for (thaw_i32 i = 0; i < 3 * n; i++)
-		thaw_surface_edge_vertex(k, field, cx, cy, cz, row[1 + i], out + 6 * i);
+		thaw_surface_edge_vertex(k, field, nfield, cx, cy, cz, row[1 + i], out + 6 * i);
 }
 
 #endif

@@ -48,6 +48,11 @@
 #define THAW_SURFACE_MIN_SUPPORT	 1.25f
 #define THAW_SURFACE_MAX_SUPPORT	 4.0f
 #define THAW_SURFACE_MAX_CELLS_PER_VOXEL 4
+/* The normals' blur, sigma in voxel sizes (docs/surface.md, "Normals"). */
+#define THAW_SURFACE_DEFAULT_NORMAL_SIGMA 1.0f
+#define THAW_SURFACE_MIN_NORMAL_SIGMA	  0.25f
+#define THAW_SURFACE_MAX_NORMAL_SIGMA	  2.0f
+#define THAW_SURFACE_RAW_NORMALS	  (-1.0f) /* normal_sigma: -grad Phi itself */
 
 struct thaw_surface_params {
 	float support;	     /* R in voxel sizes, in [1.25, 4]; 0 = 1.5 */
@@ -55,6 +60,11 @@ struct thaw_surface_params {
 			      * faces sit on the voxel boundary */
 	int cells_per_voxel; /* grid cells per voxel edge, 1..4; 0 = 1 */
 	int use_water;	     /* 1 adds E_wv of Eq. 3.19 (virtual water); 0 = off */
+	float normal_sigma;  /* the normals come from -grad of Phi blurred by a
+			      * Gaussian of this sigma (voxel sizes, in [0.25, 2]);
+			      * 0 = THAW_SURFACE_DEFAULT_NORMAL_SIGMA,
+			      * THAW_SURFACE_RAW_NORMALS = from Phi itself.  The
+			      * vertex positions never depend on it. */
 };
 
 /* The marching grid: dims[] vertices per axis at spacing m, vertex 0 at

@@ -9,13 +9,15 @@
 
 extern const char thaw_surface_cl_source[];
 
-_Static_assert(sizeof(struct thaw_surface_k) == 17 * 4, "kernel parameter block must be packed");
+_Static_assert(sizeof(struct thaw_surface_k) == (18 + THAW_SURFACE_MAX_NRADIUS + 1) * 4,
+	       "kernel parameter block must be packed");
 
-enum surface_kernel { SK_STRENGTH, SK_FIELD, SK_COUNT, SK_EMIT, SK_KERNELS };
+enum surface_kernel { SK_STRENGTH, SK_FIELD, SK_BLUR, SK_COUNT, SK_EMIT, SK_KERNELS };
 /* clang-format off */
 static const char *const kernel_names[SK_KERNELS] = {
 	[SK_STRENGTH] = "surface_strength",
 	[SK_FIELD] = "surface_field",
+	[SK_BLUR] = "surface_blur",
 	[SK_COUNT] = "surface_count",
 	[SK_EMIT] = "surface_emit",
 };
@@ -29,6 +31,7 @@ struct thaw_surface_cl {
 	cl_program prog;
 	cl_kernel kern[SK_KERNELS];
 	cl_mem table, field;
+	cl_mem blur[2];	 /* the normals' field and the blur's scratch; NULL without a blur */
 	cl_mem strength; /* E_j per particle, strength_cap of them */
 	uint32_t strength_cap;
 	cl_mem offsets; /* per-cell counts, scanned in place; ncells + 1 */
@@ -82,6 +85,10 @@ enum thaw_status thaw_surface_cl_create(struct thaw_cl *cl, const struct thaw_ic
 	    (st = make_buffer(sc, surface_vertex_count(&sc->k) * sizeof(float), NULL, &sc->field,
 			      err)))
 		goto err_buffers;
+	for (int i = 0; i < 2 && sc->k.nradius > 0; i++)
+		if ((st = make_buffer(sc, surface_vertex_count(&sc->k) * sizeof(float), NULL,
+				      &sc->blur[i], err)))
+			goto err_buffers;
 	size_t n = surface_cell_count(&sc->k) + 1;
 	if ((st = make_buffer(sc, n * sizeof(cl_uint), NULL, &sc->offsets, err)) ||
 	    (st = thaw_cl_scan_create(cl, n, &sc->scan, err)))
@@ -174,9 +181,24 @@ enum thaw_status thaw_surface_cl_emit(struct thaw_surface_cl *sc, cl_mem verts_o
 			"surface: output buffer holds %zu bytes, %u triangles need %zu", have,
 			sc->total, need);
 	cl_uint nc = (cl_uint)surface_cell_count(&sc->k);
+	cl_uint nv = (cl_uint)surface_vertex_count(&sc->k);
+	cl_mem nfield = sc->field;
+	if (sc->k.nradius > 0) {
+		/* the normals' blur, x: field -> blur[0], y: -> blur[1], z: -> blur[0] */
+		cl_mem src[3] = {sc->field, sc->blur[0], sc->blur[1]};
+		cl_mem dst[3] = {sc->blur[0], sc->blur[1], sc->blur[0]};
+		for (cl_int axis = 0; axis < 3; axis++)
+			if ((st = THAW_CL_LAUNCH(sc->cl, sc->kern[SK_BLUR], nv, err,
+						 THAW_CL_ARG(sc->k), THAW_CL_ARG(nv),
+						 THAW_CL_ARG(axis), THAW_CL_ARG(src[axis]),
+						 THAW_CL_ARG(dst[axis]))))
+				return st;
+		nfield = sc->blur[0];
+	}
 	return THAW_CL_LAUNCH(sc->cl, sc->kern[SK_EMIT], nc, err, THAW_CL_ARG(sc->k),
-			      THAW_CL_ARG(nc), THAW_CL_ARG(sc->field), THAW_CL_ARG(sc->table),
-			      THAW_CL_ARG(sc->offsets), THAW_CL_ARG(verts_out));
+			      THAW_CL_ARG(nc), THAW_CL_ARG(sc->field), THAW_CL_ARG(nfield),
+			      THAW_CL_ARG(sc->table), THAW_CL_ARG(sc->offsets),
+			      THAW_CL_ARG(verts_out));
 }
 
 void thaw_surface_grid_of(const struct thaw_surface_cl *sc, struct thaw_surface_grid *grid)
@@ -193,6 +215,9 @@ void thaw_surface_cl_destroy(struct thaw_surface_cl *sc)
 		clReleaseMemObject(sc->offsets);
 	if (sc->field)
 		clReleaseMemObject(sc->field);
+	for (int i = 0; i < 2; i++)
+		if (sc->blur[i])
+			clReleaseMemObject(sc->blur[i]);
 	if (sc->strength)
 		clReleaseMemObject(sc->strength);
 	if (sc->table)

@@ -24,10 +24,16 @@ size_t surface_vertex_count(const struct thaw_surface_k *k);
 size_t surface_cell_count(const struct thaw_surface_k *k);
 
 /* Marching cubes over a field already sampled on k's grid: count, prefix
- * sum, emit, exactly as the CL passes do.  *verts malloc'd (NULL if no
- * triangle). */
+ * sum, emit, exactly as the CL passes do; positions from field, normals
+ * from nfield (field itself for the raw normals).  *verts malloc'd (NULL
+ * if no triangle). */
 enum thaw_status surface_march_ref(const struct thaw_surface_k *k, const float *field,
-				   const thaw_i32 *table, float **verts, uint32_t *tri_count,
-				   struct thaw_error *err);
+				   const float *nfield, const thaw_i32 *table, float **verts,
+				   uint32_t *tri_count, struct thaw_error *err);
+
+/* The normals' field: field blurred along x, y, then z with k's weights
+ * (thaw_surface_blur_at), into a malloc'd *out of k's vertex count. */
+enum thaw_status surface_blur_ref(const struct thaw_surface_k *k, const float *field, float **out,
+				  struct thaw_error *err);
 
 #endif

@@ -6,8 +6,8 @@
 #include "surface_priv.h"
 
 enum thaw_status surface_march_ref(const struct thaw_surface_k *k, const float *field,
-				   const thaw_i32 *table, float **verts, uint32_t *tri_count,
-				   struct thaw_error *err)
+				   const float *nfield, const thaw_i32 *table, float **verts,
+				   uint32_t *tri_count, struct thaw_error *err)
 {
 	size_t ncells = surface_cell_count(k);
 	*verts = NULL;
@@ -39,12 +39,35 @@ enum thaw_status surface_march_ref(const struct thaw_surface_k *k, const float *
 	}
 	for (size_t c = 0; c < ncells; c++)
 		if (offset[c + 1] != offset[c])
-			thaw_surface_emit_cell(k, field, table, (thaw_u32)c,
+			thaw_surface_emit_cell(k, field, nfield, table, (thaw_u32)c,
 					       out + (size_t)offset[c] *
 							       THAW_SURFACE_FLOATS_PER_TRI);
 	free(offset);
 	*verts = out;
 	*tri_count = (uint32_t)total;
+	return THAW_OK;
+}
+
+enum thaw_status surface_blur_ref(const struct thaw_surface_k *k, const float *field, float **out,
+				  struct thaw_error *err)
+{
+	size_t nv = surface_vertex_count(k);
+	float *a = malloc(nv * sizeof(float)), *b = malloc(nv * sizeof(float));
+	*out = NULL;
+	if (!a || !b) {
+		free(a);
+		free(b);
+		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+	}
+	/* x: field -> a, y: a -> b, z: b -> a, as the CL passes run */
+	for (size_t v = 0; v < nv; v++)
+		a[v] = thaw_surface_blur_at(k, (thaw_u32)v, 0, field);
+	for (size_t v = 0; v < nv; v++)
+		b[v] = thaw_surface_blur_at(k, (thaw_u32)v, 1, a);
+	for (size_t v = 0; v < nv; v++)
+		a[v] = thaw_surface_blur_at(k, (thaw_u32)v, 2, b);
+	free(b);
+	*out = a;
 	return THAW_OK;
 }
 
@@ -84,9 +107,13 @@ enum thaw_status thaw_surface_extract_ref(const struct thaw_ice *ice,
 		strength[j] = thaw_surface_particle(&k, j, ice->latent, ice->water, ice->alive);
 	for (size_t v = 0; v < nv; v++)
 		field[v] = thaw_surface_field_at(&k, (thaw_u32)v, ice->cell, strength);
-	st = surface_march_ref(&k, field, table, verts, tri_count, err);
+	float *blurred = NULL;
+	if (k.nradius > 0 && (st = surface_blur_ref(&k, field, &blurred, err)))
+		goto err_alloc;
+	st = surface_march_ref(&k, field, blurred ? blurred : field, table, verts, tri_count, err);
 
 err_alloc:
+	free(blurred);
 	free(strength);
 	free(field);
 	free(table);

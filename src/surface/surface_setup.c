@@ -3,6 +3,7 @@
  * derived iso value and the marching grid.
  */
 #include <math.h>
+#include <string.h>
 
 #include "surface_priv.h"
 
@@ -46,6 +47,29 @@ float thaw_surface_default_iso(float support)
 	return (float)(top * (1.0 + ISO_MARGIN));
 }
 
+/* The normals' Gaussian on k's grid: sigma voxels = sigma * cpv spacings,
+ * cut at 3 sigma (the tail beyond holds 0.3 % of the weight), normalized
+ * over the taps kept.  Computed in double, so both paths get the same
+ * floats. */
+static void normal_weights(struct thaw_surface_k *k, float sigma)
+{
+	memset(k->nw, 0, sizeof(k->nw));
+	k->nradius = 0;
+	if (sigma == THAW_SURFACE_RAW_NORMALS)
+		return;
+	double s = (double)sigma * k->cpv;
+	int r = (int)ceil(3.0 * s);
+	r = r > THAW_SURFACE_MAX_NRADIUS ? THAW_SURFACE_MAX_NRADIUS : r;
+	double w[THAW_SURFACE_MAX_NRADIUS + 1], sum = 0.0;
+	for (int i = 0; i <= r; i++) {
+		w[i] = exp(-0.5 * (i / s) * (i / s));
+		sum += i ? 2.0 * w[i] : w[i];
+	}
+	for (int i = 0; i <= r; i++)
+		k->nw[i] = (float)(w[i] / sum);
+	k->nradius = r;
+}
+
 size_t surface_vertex_count(const struct thaw_surface_k *k)
 {
 	return (size_t)k->dims[0] * (size_t)k->dims[1] * (size_t)k->dims[2];
@@ -81,6 +105,15 @@ enum thaw_status surface_setup(const struct thaw_ice *ice, const struct thaw_sur
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "surface.cells_per_voxel",
 				      "must be in [1, %d], got %d",
 				      THAW_SURFACE_MAX_CELLS_PER_VOXEL, d.cells_per_voxel);
+	if (d.normal_sigma == 0.0f)
+		d.normal_sigma = THAW_SURFACE_DEFAULT_NORMAL_SIGMA;
+	if (d.normal_sigma != THAW_SURFACE_RAW_NORMALS &&
+	    !(d.normal_sigma >= THAW_SURFACE_MIN_NORMAL_SIGMA &&
+	      d.normal_sigma <= THAW_SURFACE_MAX_NORMAL_SIGMA))
+		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "surface.normal_sigma",
+				      "must be in [%g, %g] voxel sizes (or %g: no blur), got %g",
+				      THAW_SURFACE_MIN_NORMAL_SIGMA, THAW_SURFACE_MAX_NORMAL_SIGMA,
+				      THAW_SURFACE_RAW_NORMALS, d.normal_sigma);
 	if (!(ice->h > 0.0f && isfinite(ice->h)))
 		return thaw_error_set(err, THAW_ERR_RANGE, NULL, 0, 0, "ice.h",
 				      "voxel size must be > 0, got %g", ice->h);
@@ -122,6 +155,7 @@ enum thaw_status surface_setup(const struct thaw_ice *ice, const struct thaw_sur
 	 * thermal stage's (mass / water density), so that ice holding its own
 	 * melt has E_s + E_wv = 1 exactly. */
 	k->inv_vd = (float)(THAW_WATER_DENSITY / ((double)ice->density * h * h * h));
+	normal_weights(k, d.normal_sigma);
 
 	if (grid) {
 		for (int a = 0; a < 3; a++) {

@@ -63,3 +63,8 @@ trace_bench = executable('trace_bench', 'trace_bench_main.c',
   include_directories: thaw_inc, dependencies: [thaw_trace_bench_dep], build_by_default: false)
 benchmark('trace_bench', trace_bench, timeout: 3600,
   env: ['THAW_SOURCE_ROOT=' + meson.project_source_root()])
+# The experiments behind docs/trace.md's "Why the ice looked like marble":
+# ninja -C build src/trace/ice_look, then tools/ice_look.sh.
+# The image stage comes later in meson.build, so its one source is compiled in.
+executable('ice_look', ['ice_look.c', '../image/png.c'], include_directories: thaw_inc,
+  dependencies: [thaw_trace_bench_dep, trace_fixture_dep, png_dep], build_by_default: false)
