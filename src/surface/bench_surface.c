@@ -2,7 +2,9 @@
  * Marching-cubes extract time, C twin vs OpenCL, on voxelized balls of
  * 32^3 and 64^3 lattices with a little latent heat everywhere (a frame
  * early in a melt).  Run with `meson test -C build --benchmark` or directly.
- * Prints the median of REPS runs; without OpenCL, the C column only.
+ * Prints the median of REPS runs; without OpenCL, the C column only.  Each
+ * configuration runs twice, with the raw -grad Phi normals and with the
+ * default blurred ones, back to back: the blur's cost.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -123,21 +125,25 @@ int main(void)
 		fprintf(stderr, "no OpenCL (%s): C twin only\n", err.message);
 	else
 		printf("device: %s\n", thaw_cl_describe(cl));
-	printf("lattice  cpv  particles  triangles  C ms     CL ms\n");
+	printf("lattice  cpv  normals  particles  triangles  C ms     CL ms\n");
 	static const int sizes[] = {32, 64};
 	for (int s = 0; s < 2; s++)
-		for (int cpv = 1; cpv <= 2; cpv++) {
-			struct ball b;
-			struct thaw_surface_params p = {.cells_per_voxel = cpv};
-			uint32_t tr = 0, tc = 0;
-			make_ball(&b, sizes[s]);
-			double ms_ref = time_ref(&b, &p, &tr);
-			double ms_cl = cl ? time_cl(cl, &b, &p, &tc) : -1.0;
-			printf("%4d^3   %d    %8u   %8u   %7.2f  %7.2f%s\n", sizes[s], cpv,
-			       b.ice.count, tr, ms_ref, ms_cl,
-			       cl && tc != tr ? "  (CL count differs!)" : "");
-			free(b.cell), free(b.latent), free(b.water), free(b.alive);
-		}
+		for (int cpv = 1; cpv <= 2; cpv++)
+			/* the raw -grad Phi, then the default blurred normals */
+			for (int blur = 0; blur <= 1; blur++) {
+				struct ball b;
+				struct thaw_surface_params p = {
+					.cells_per_voxel = cpv,
+					.normal_sigma = blur ? 0.0f : THAW_SURFACE_RAW_NORMALS};
+				uint32_t tr = 0, tc = 0;
+				make_ball(&b, sizes[s]);
+				double ms_ref = time_ref(&b, &p, &tr);
+				double ms_cl = cl ? time_cl(cl, &b, &p, &tc) : -1.0;
+				printf("%4d^3   %d    %-7s  %8u   %8u   %7.2f  %7.2f%s\n", sizes[s],
+				       cpv, blur ? "blurred" : "raw", b.ice.count, tr, ms_ref,
+				       ms_cl, cl && tc != tr ? "  (CL count differs!)" : "");
+				free(b.cell), free(b.latent), free(b.water), free(b.alive);
+			}
 	thaw_cl_destroy(cl);
 	return 0;
 }

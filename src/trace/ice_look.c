@@ -15,6 +15,8 @@
  * --normals source: not the ice at all but the model it was voxelized
  * from, with area-weighted vertex normals (the smooth surface the ice
  * stands for: what a perfect surface stage would give).
+ * --time N: only time the surface stage, N runs each of the raw normals
+ * and of --sigma, alternated, and print the medians (process CPU ms).
  * --crop: the part of the frame written to OUT.png (the metric is always
  * over the whole frame).
  *
@@ -30,6 +32,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "thaw/bvh.h"
 #include "thaw/image.h"
@@ -50,6 +53,41 @@ static int fail(struct thaw_error *err)
 {
 	thaw_error_print(err, stderr);
 	return 3;
+}
+
+static double cpu_ms(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+	return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
+/* --time: the surface stage's C twin, raw normals and sigma alternated. */
+static int time_surface(const struct thaw_ice *ice, float sigma, int runs)
+{
+	double ms[2][64];
+	runs = runs > 64 ? 64 : runs;
+	for (int r = 0; r < runs; r++)
+		for (int m = 0; m < 2; m++) {
+			float *v = NULL;
+			uint32_t n = 0;
+			struct thaw_error err = {0};
+			double t0 = cpu_ms();
+			if (thaw_surface_extract_ref(
+				    ice,
+				    &(struct thaw_surface_params){
+					    .normal_sigma = m ? sigma : THAW_SURFACE_RAW_NORMALS},
+				    &v, &n, NULL, &err))
+				return fail(&err);
+			ms[m][r] = cpu_ms() - t0;
+			free(v);
+		}
+	qsort(ms[0], runs, sizeof(double), cmp_double);
+	qsort(ms[1], runs, sizeof(double), cmp_double);
+	printf("surface C twin, CPU ms, median of %d: raw normals %.1f, sigma %g %.1f (x%.3f)\n",
+	       runs, ms[0][runs / 2], (double)sigma, ms[1][runs / 2],
+	       ms[1][runs / 2] / ms[0][runs / 2]);
+	return 0;
 }
 
 /* The model itself as a soup, with area-weighted vertex normals. */
@@ -108,7 +146,7 @@ int main(int argc, char **argv)
 		return fail(&err);
 	const char *out = argv[2];
 	float sigma = 0.0f;
-	int face = 0, source = 0, crop[4] = {0, 0, 0, 0};
+	int face = 0, source = 0, timing = 0, crop[4] = {0, 0, 0, 0};
 	for (int i = 3; i < argc; i++) {
 		if (!strcmp(argv[i], "--set") && i + 1 < argc) {
 			if (thaw_scene_set(s, argv[++i], &err))
@@ -119,6 +157,8 @@ int main(int argc, char **argv)
 			i++;
 			face = !strcmp(argv[i], "face");
 			source = !strcmp(argv[i], "source");
+		} else if (!strcmp(argv[i], "--time") && i + 1 < argc) {
+			timing = atoi(argv[++i]);
 		} else if (!strcmp(argv[i], "--crop") && i + 4 < argc) {
 			for (int a = 0; a < 4; a++)
 				crop[a] = atoi(argv[++i]);
@@ -136,6 +176,8 @@ int main(int argc, char **argv)
 						    .snap = 1},
 			  &ice, &err))
 		return fail(&err);
+	if (timing > 0)
+		return time_surface(ice, sigma, timing);
 	float *verts = NULL;
 	uint32_t tris = 0;
 	struct thaw_surface_grid grid;
