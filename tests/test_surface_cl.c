@@ -1,7 +1,8 @@
 /*
  * The OpenCL surface passes against the C twin on a 16^3 lattice with
  * random latent heat: same triangle count, same triangle order, positions
- * and normals within the tolerances below.
+ * and normals within the tolerances below, with the normals' blur at its
+ * default, off, and at its widest.
  */
 #include <stdint.h>
 #include <stdlib.h>
@@ -209,6 +210,13 @@ int main(void)
 	compare(cl, l, &(struct thaw_surface_params){.cells_per_voxel = 2}, "2 cells per voxel");
 	compare(cl, l, &(struct thaw_surface_params){.use_water = 1, .support = 2.0f},
 		"water, R = 2h");
+	/* the normals' blur: without it, and the widest at c = 2 (24 taps a side) */
+	compare(cl, l, &(struct thaw_surface_params){.normal_sigma = THAW_SURFACE_RAW_NORMALS},
+		"raw normals");
+	compare(cl, l,
+		&(struct thaw_surface_params){.cells_per_voxel = 2,
+					      .normal_sigma = THAW_SURFACE_MAX_NORMAL_SIGMA},
+		"sigma 2, 2 cells per voxel");
 	make_lattice(l, 1);
 	compare(cl, l, NULL, "uniform E_ratio");
 	make_lattice(l, 0);
