@@ -55,6 +55,9 @@ subdir('src/bvh')
 subdir('src/trace')
 subdir('src/image')
 subdir('src/pipeline')
+# The state-file reader's fuzz entry (src/pipeline/fuzz_state.c; seeds in
+# tests/fuzz/state/: tiny runs' states, a first byte naming a mode).
+thaw_fuzz_targets += [['state', files('src/pipeline/fuzz_state.c'), [thaw_pipeline_dep], 65536]]
 subdir('src/cli')
 # `meson install`: the command, its man page, and the shipped scenes with the
 # models they name under <datadir>/thaw (docs/install.md).  A scene path that
