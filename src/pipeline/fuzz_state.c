@@ -163,6 +163,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	enum thaw_status s = thaw_state_read_mem(f, size, name,
 						 mode == 3 ? THAW_STATE_NO_CHECKSUM : 0, &st, &err);
 	fuzz_check_error(s, &err);
+	/* THAW_FUZZ_STATE_LOG=1: each input's outcome on stderr, to see what
+	 * a corpus reaches (fuzz_state_replay DIR 2>&1 | sort | uniq -c). */
+	static int log = -1;
+	if (log < 0)
+		log = getenv("THAW_FUZZ_STATE_LOG") != NULL;
+	if (log) {
+		char line[2048];
+		if (s)
+			thaw_error_format(&err, line, sizeof(line));
+		fprintf(stderr, "mode %u: %s\n", mode, s ? line : "read");
+	}
 	if (s == THAW_OK)
 		check_state(st, size);
 	else if (st)

@@ -6,11 +6,19 @@
 Each seed is one mode byte and a file (src/pipeline/fuzz_state.c: 0 as it
 is, 1 repaired after mutation, 2 repaired but for the payload size, 3
 without the checksums).  Every real state becomes a mode-0 seed; the first
-one also gives the corrupted seeds below, each refused by a different
-check of thaw_state_read_mem or a section reader.  The real states come
-from tiny runs (docs/reliability.md, "Fuzzing"):
+WCSPH one also gives the corrupted seeds below and the first DFSPH one the
+DFSPH ones, each refused by a different check of thaw_state_read_mem or a
+section reader.  The real states come from tiny runs of
+tests/fuzz/state_scene.json (under 10 kB each), e.g.
 
-    thaw run tiny.json -o o_ref_wcsph --device ref --set water.solver=wcsph
+    thaw run tests/fuzz/state_scene.json -o o_cl_dfsph --device cl \
+        --set water.solver=dfsph
+    thaw run tests/fuzz/state_scene.json -o o_ref_dry --frames 2 \
+        --set water.enabled=false
+    make_state_seeds.py tests/fuzz/state cl_dfsph=o_cl_dfsph/state.thaw ...
+
+(the seeds kept: ref and cl, WCSPH and DFSPH, 8 frames; ref without water,
+2 frames; ref after frame 0.)
 """
 import os
 import struct
@@ -95,17 +103,41 @@ def corrupted(wet):
     }
 
 
+def corrupted_dfsph(d):
+    """A DFSPH state's warm starts and step made what no run writes."""
+    wat = body(d, b'WAT1')
+    n = struct.unpack_from('<I', d, wat[2] + 16)[0]
+    pi = wat[2] + wat[3] - 8 * n
+    return {
+        'dfsph_nan_pressure': b'\1' + poke(d, pi, '<I', 0x7fc00000),
+        'dfsph_negative_pressure': b'\1' + poke(d, pi + 4 * n, '<f', -1.0),
+        'dfsph_infinite_step': b'\1' + poke(d, pi - 4, '<I', 0x7f800000),
+        'dfsph_solver_2': b'\1' + poke(d, pi - 8, '<I', 2),
+    }
+
+
+def solver(data):
+    """The water section's solver (0 WCSPH, 1 DFSPH), None without water."""
+    for s in sections(data):
+        if s[1] == b'WAT1':
+            n, ni, nc = (struct.unpack_from('<I', data, s[2] + k)[0] for k in (16, 4, 28))
+            return struct.unpack_from('<I', data, s[2] + 32 + 32 * n + 8 * ni + 4 * nc)[0]
+    return None
+
+
 def main():
     out = sys.argv[1]
     os.makedirs(out, exist_ok=True)
-    first = None
+    first = dfsph = None
     for arg in sys.argv[2:]:
         name, path = arg.split('=', 1)
         data = open(path, 'rb').read()
-        if first is None and b'WAT1' in data:
+        if first is None and solver(data) == 0:
             first = data
+        if dfsph is None and solver(data) == 1:
+            dfsph = data
         open(os.path.join(out, name), 'wb').write(b'\0' + data)
-    for name, data in corrupted(first).items():
+    for name, data in list(corrupted(first).items()) + list(corrupted_dfsph(dfsph).items()):
         open(os.path.join(out, 'bad_' + name if not name.startswith('bad_') else name),
              'wb').write(data)
 
