@@ -270,6 +270,95 @@ static enum thaw_status check_ply(FILE *f, const char *path, long size, struct t
 }
 
 /*
+ * Binary STL: an 80-byte header, a uint32 triangle count, 50 bytes a
+ * triangle.  assimp 5.2 reads a file named .stl as binary when the count
+ * matches the size and as ASCII when it begins "solid", and refuses a
+ * binary count past the file itself ("too small to hold all facets"); the
+ * check here says so before assimp opens it, in thaw's words, for a file
+ * that does not begin "solid" (an ASCII STL, or a binary one whose free
+ * header starts with it, is assimp's to read).
+ */
+static enum thaw_status check_stl(FILE *f, const char *path, long size, struct thaw_error *err)
+{
+	unsigned char head[84];
+	size_t got = fread(head, 1, sizeof(head), f);
+	size_t i = 0;
+	while (i < got && (head[i] == ' ' || head[i] == '\t' || head[i] == '\r' || head[i] == '\n'))
+		i++;
+	if (got - i >= 5 && !strncasecmp((const char *)head + i, "solid", 5))
+		return THAW_OK;
+	if (got < sizeof(head))
+		return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
+				      "'%s': a binary STL of %ld bytes, shorter than its 84-byte "
+				      "header",
+				      path, size);
+	unsigned long long count =
+		(unsigned long long)head[80] | (unsigned long long)head[81] << 8 |
+		(unsigned long long)head[82] << 16 | (unsigned long long)head[83] << 24;
+	unsigned long long body = (unsigned long long)size - 84;
+	if (count * 50 != body)
+		return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
+				      "'%s': the binary STL header claims %llu triangles; its %ld "
+				      "bytes hold %llu%s",
+				      path, count, size, body / 50,
+				      body % 50 ? " and a part of one" : "");
+	return THAW_OK;
+}
+
+/*
+ * OFF: "OFF" (or COFF, NOFF, STOFF, 4OFF, nOFF...), comments, then "vertices
+ * faces edges".  assimp 5.2 reserves what the counts say and reads that
+ * many lines whether or not the file holds them: a header claiming 10^9
+ * vertices takes over 1.2 GB and 20 s before it gives up.  Every vertex
+ * takes at least 3 values and every face one (its corner count), each a
+ * digit and a separator in ASCII (binary OFF takes more), so the counts
+ * must fit in the bytes after them at 6 a vertex and 2 a face.
+ */
+static enum thaw_status check_off(FILE *f, const char *path, long size, struct thaw_error *err)
+{
+	char line[PLY_LINE_MAX];
+	long consumed = 0;
+	int bad = 0, r, first = 1;
+	unsigned long long counts[3];
+	for (;;) {
+		r = ply_line(f, line, &consumed, &bad);
+		if (r < 0)
+			return thaw_error_set(
+				err, THAW_ERR_MODEL, path, 0, 0, NULL,
+				"'%s': the OFF header holds a control byte (0x%02x at "
+				"byte %ld)",
+				path, bad, consumed - 1);
+		if (!r)
+			return THAW_OK; /* no counts: assimp refuses it itself */
+		char *p = line + strspn(line, " \t");
+		if (!*p || *p == '#')
+			continue;
+		if (first) {
+			first = 0;
+			/* the keyword line may carry the counts after it */
+			char *word_end = p + strcspn(p, " \t");
+			size_t n = (size_t)(word_end - p);
+			if (n >= 3 && !strncasecmp(word_end - 3, "OFF", 3)) {
+				p = word_end + strspn(word_end, " \t");
+				if (!*p || *p == '#')
+					continue;
+			}
+		}
+		int k = sscanf(p, "%llu %llu %llu", &counts[0], &counts[1], &counts[2]);
+		if (k < 2)
+			return THAW_OK; /* not counts: assimp's to refuse */
+		break;
+	}
+	unsigned long long body = (unsigned long long)(size > consumed ? size - consumed : 0) + 1;
+	if (counts[0] > body / 6 || counts[1] > body / 2 || counts[0] * 6 + counts[1] * 2 > body)
+		return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
+				      "'%s': the OFF header claims %llu vertices and %llu faces, "
+				      "more than the %ld bytes after it can hold",
+				      path, counts[0], counts[1], size - consumed);
+	return THAW_OK;
+}
+
+/*
  * Before the post-processing steps: each mesh's primitive types, set again
  * from its faces, and a scene with no face of three corners or more
  * refused.  assimp's readers may flag a type no face has and pass a face of
@@ -332,6 +421,12 @@ enum thaw_status thaw_import_load(const char *path, struct thaw_mesh **out, stru
 	    (magic[1] | 0x20) == 'l' && (magic[2] | 0x20) == 'y') {
 		rewind(f);
 		s = check_ply(f, path, (long)st.st_size, err);
+	} else if (ext && !strcasecmp(ext, ".stl")) {
+		rewind(f);
+		s = check_stl(f, path, (long)st.st_size, err);
+	} else if (ext && !strcasecmp(ext, ".off")) {
+		rewind(f);
+		s = check_off(f, path, (long)st.st_size, err);
 	}
 	fclose(f);
 	if (s)
