@@ -1,5 +1,6 @@
 #include "thaw/common.h"
 
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -27,6 +28,44 @@ int thaw_status_exit_code(enum thaw_status s)
 	return status_table[s].exit_code;
 }
 
+/* buf (size bytes) with each control byte written as "\n", "\t", "\r" or
+ * "\xHH", so that a file name, a key or a library's message holding one
+ * cannot break the line; cut short, at a whole escape, when that does not
+ * fit.  The scene's own escaping (scene.c) writes the same text, so text
+ * escaped there passes here unchanged. */
+static void escape_controls(char *buf, size_t size)
+{
+	const unsigned char *p = (const unsigned char *)buf;
+	while (*p >= 0x20 && *p != 0x7f)
+		p++;
+	if (!*p)
+		return;
+	size_t n = strlen(buf);
+	char *in = malloc(n + 1);
+	if (!in) {
+		for (char *q = buf; *q; q++)
+			if ((unsigned char)*q < 0x20 || *q == 0x7f)
+				*q = '?';
+		return;
+	}
+	memcpy(in, buf, n + 1);
+	size_t o = 0;
+	for (p = (const unsigned char *)in; *p; p++) {
+		char e[5] = {(char)*p, '\0'};
+		if (*p == '\n' || *p == '\t' || *p == '\r')
+			snprintf(e, sizeof(e), "\\%c", *p == '\n' ? 'n' : *p == '\t' ? 't' : 'r');
+		else if (*p < 0x20 || *p == 0x7f)
+			snprintf(e, sizeof(e), "\\x%02x", *p);
+		size_t k = strlen(e);
+		if (o + k >= size)
+			break;
+		memcpy(buf + o, e, k);
+		o += k;
+	}
+	buf[o] = '\0';
+	free(in);
+}
+
 enum thaw_status thaw_error_set(struct thaw_error *err, enum thaw_status code, const char *file,
 				int line, int column, const char *key, const char *fmt, ...)
 {
@@ -44,17 +83,15 @@ enum thaw_status thaw_error_set(struct thaw_error *err, enum thaw_status code, c
 	va_start(ap, fmt);
 	vsnprintf(err->message, sizeof(err->message), fmt, ap);
 	va_end(ap);
-	/* One line, always: fold any newline a library put into a message. */
-	for (char *p = err->message; *p; p++)
-		if (*p == '\n' || *p == '\r')
-			*p = ' ';
+	/* One line, always: a library's message (assimp's, a driver's) may
+	 * hold newlines, and is printed on its own by the warnings. */
+	escape_controls(err->message, sizeof(err->message));
 	return code;
 }
 
-void thaw_error_format(const struct thaw_error *err, char *buf, size_t size)
+/* The line, as its fields hold it. */
+static void format_raw(const struct thaw_error *err, char *buf, size_t size)
 {
-	if (!err || !size)
-		return;
 	const char *msg = err->message[0] ? err->message : thaw_status_str(err->code);
 	if (err->file[0] && err->line > 0)
 		snprintf(buf, size, "%s:%d:%d: %s", err->file, err->line,
@@ -67,6 +104,14 @@ void thaw_error_format(const struct thaw_error *err, char *buf, size_t size)
 		snprintf(buf, size, "thaw: %s: %s", err->key, msg);
 	else
 		snprintf(buf, size, "thaw: %s", msg);
+}
+
+void thaw_error_format(const struct thaw_error *err, char *buf, size_t size)
+{
+	if (!err || !size)
+		return;
+	format_raw(err, buf, size);
+	escape_controls(buf, size);
 }
 
 void thaw_error_print(const struct thaw_error *err, FILE *f)
