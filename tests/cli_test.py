@@ -8,9 +8,11 @@ wording of the message.
 import json
 import os
 import re
+import struct
 import subprocess
 import sys
 import tempfile
+import time
 
 THAW = sys.argv[1]
 SRC = os.environ.get('THAW_SOURCE_ROOT', os.path.join(os.path.dirname(__file__), '..'))
@@ -64,6 +66,25 @@ def main():
         rc, _, err = run('check', missing)
         check(rc == 2, 'missing scene exits 2')
         check(missing in one_line_error(err, 'missing scene'), 'missing scene names the file')
+
+        # Control characters from input (a file name, a model's name and
+        # what assimp says of it) are escaped by thaw_error_format: every
+        # error is one line, and names the file as "\n", "\t", "\x01".
+        odd = os.path.join(tmp, 'new\nline\t\x01.json')
+        rc, _, err = run('check', odd)
+        line = one_line_error(err, 'scene named with a newline')
+        check(rc == 2 and line.startswith(os.path.join(tmp, 'new\\nline\\t\\x01.json') + ': '),
+              'a scene named with a newline is named escaped: %r' % err)
+        write(tmp, 'bad\nmodel.obj', 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n')
+        odd = write(tmp, 'odd.json', '{ "version": 1, "ice": [ { "model": "bad\\nmodel.obj" } ] }')
+        rc, _, err = run('check', odd)
+        line = one_line_error(err, 'model named with a newline')
+        check(rc == 2 and line.startswith(odd + ': ice[0].model: ') and 'bad\\nmodel.obj' in line,
+              'a model named with a newline is named escaped: %r' % err)
+        rc, _, err = run('check', odd, '--set', 'ice[0].model=' + os.path.join(tmp, 'no\rpe.obj'))
+        line = one_line_error(err, 'model path with a carriage return')
+        check(rc == 2 and '\r' not in line and 'no\\rpe.obj' in line,
+              'a carriage return in a model path is escaped: %r' % err)
 
         # Syntax error: a missing comma on line 3 is reported at line 3 or 4.
         bad = write(tmp, 'syntax.json', '{\n  "version": 1,\n  "air": {"h": 10}\n  "floor": {}\n}\n')
@@ -259,6 +280,35 @@ def main():
         check(line.startswith(cube + ': simulation.dt: '), 'the dt names the key: %r' % line)
         line = alike('memory', cube, env={'THAW_MEMORY_AVAILABLE': '1000000'})
         check(line.startswith(cube + ': ice[0].resolution: '), 'memory names the key: %r' % line)
+        # The estimate before allocating (docs/reliability.md, "Estimates"),
+        # against a stated memory (THAW_MEMORY_AVAILABLE, bytes) so that the
+        # test does not depend on this machine's: a 16384^2 image is 1792 MiB
+        # of it, refused at render.width under 1 GiB, run under 64 GiB.
+        big = ('render.width=16384', 'render.height=16384')
+        gib = {'THAW_MEMORY_AVAILABLE': str(1 << 30)}
+        line = alike('a 16384^2 image in 1 GiB', cube, *big, env=gib)
+        mibs = [float(x) for x in re.findall(r'(\d+) MiB', line)]
+        check(line.startswith(cube + ': render.width: ') and mibs and 1792 < mibs[0] < 2200 and
+              mibs[-1] == 1024, 'the image names render.width and the estimate: %r' % line)
+        rc, printed, err = run('check', cube, *[a for b in big for a in ('--set', b)],
+                               env={'THAW_MEMORY_AVAILABLE': str(64 << 30)})
+        mem = [l for l in printed.splitlines() if l.startswith('# memory: about ')]
+        work = [l for l in printed.splitlines() if l.startswith('# work: ')]
+        depth = re.search(r'^render\.max_depth = (\d+)', printed, re.M)
+        check(rc == 0 and len(mem) == 1 and 'image 1792.0' in mem[0] and
+              '65536 MiB available (THAW_MEMORY_AVAILABLE)' in mem[0] and len(work) == 1 and
+              depth and 'up to %d rays a frame' % (16384 * 16384 * (int(depth.group(1)) + 1))
+              in work[0], 'check prints the memory and the work: %d %r %r'
+              % (rc, printed[-600:], err))
+        # A large lattice and a large image together: each names its key.
+        line = alike('lattice 256 in 1 GiB', cube, 'ice[0].resolution=256', env=gib)
+        check(line.startswith(cube + ': ice[0].resolution: '), 'the lattice names its key: %r' % line)
+        rc, _, err = run('run', cube, '-v', '-o', os.path.join(tmp, 'est'), '--frames', '1',
+                         '--device', 'ref', '--tracer', 'ref', '--set', 'render.width=32',
+                         '--set', 'render.height=24')
+        check(rc == 0 and re.search(r'memory: about [\d.]+ MiB \(lattice .*surface .*BVH .* '
+                                    r'MiB available \(', err) and 'work: ' in err,
+              'run -v prints the estimate: %r' % err[-600:])
 
         # Broken models: check opens them as run does.
         models = {
@@ -280,6 +330,49 @@ def main():
             line = alike('model %s' % name, scene)
             check(line.startswith(scene + ': ice[0].model: '),
                   'model %s names the key: %r' % (name, line))
+
+        # Headers that claim more than the file holds are refused before
+        # assimp reserves for them (src/import/import.c): the line names
+        # the count claimed, which assimp's own messages never do, and the
+        # refusal is quick (assimp spends over 20 s and 1.2 GB on the OFF).
+        tri = struct.pack('<12fH', 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0)
+        crafted = {
+            # 80-byte header + uint32 count, 50 bytes a triangle: 4 here
+            'huge.stl': (b'x' * 80 + struct.pack('<I', 0xffffffff) + tri * 4, '4294967295'),
+            # 2^31 + 4 triangles: 50 times it wraps to 200 in 32 bits
+            'wrap.stl': (b'x' * 80 + struct.pack('<I', 2 ** 31 + 4) + tri * 4, '2147483652'),
+            'short.stl': (b'x' * 80 + struct.pack('<I', 5) + tri * 4, ' 5 '),
+            'vertices.off': (b'OFF\n1000000000 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n'
+                             b'3 0 1 3\n3 0 2 3\n3 1 2 3\n', '1000000000'),
+            'faces.off': (b'OFF 4 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n'
+                          b'3 0 2 3\n3 1 2 3\n', '1000000000'),
+        }
+        for name, (data, count) in crafted.items():
+            with open(os.path.join(tmp, name), 'wb') as f:
+                f.write(data)
+            scene = write(tmp, 'm.json', '{ "version": 1, "ice": [ { "model": "%s" } ] }' % name)
+            t0 = time.monotonic()
+            line = alike('model %s' % name, scene)
+            took = time.monotonic() - t0
+            check(line.startswith(scene + ': ice[0].model: ') and count in line,
+                  'model %s is refused by its header count: %r' % (name, line))
+            check(took < 20, 'model %s refused in %.1f s (check and run)' % (name, took))
+        # the good ones beside them still load: a 2 cm tetrahedron
+        v = [(0, 0, 0), (0.02, 0, 0), (0, 0.02, 0), (0, 0, 0.02)]
+        faces = [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]
+        good = {
+            'tetra.stl': b'x' * 80 + struct.pack('<I', 4) + b''.join(
+                struct.pack('<3f', 0, 0, 0) + b''.join(struct.pack('<3f', *v[i]) for i in f) +
+                b'\0\0' for f in faces),
+            'tetra.off': ('OFF\n# a comment\n4 4 6\n' + ''.join('%g %g %g\n' % p for p in v) +
+                          ''.join('3 %d %d %d\n' % f for f in faces)).encode(),
+        }
+        for name, data in good.items():
+            with open(os.path.join(tmp, name), 'wb') as f:
+                f.write(data)
+            scene = write(tmp, 'm.json', '{ "version": 1, "ice": [ { "model": "%s" } ] }' % name)
+            rc, _, err = run('check', scene)
+            check(rc == 0, 'a good %s loads: %r' % (name, err))
 
     # Several ice bodies share one lattice: the three 2 cm cubes of
     # scenes/cubes.json at h = 1 mm hold 3 x 20^3 particles (the one turned by

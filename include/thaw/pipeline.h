@@ -88,8 +88,16 @@ struct thaw_run_estimate {
 	uint64_t lattice_bytes;	 /* voxelizing and the ice arrays */
 	uint64_t image_bytes;	 /* the frame and the tracer's copy of it */
 	uint64_t water_bytes;	 /* the water stage's slots and grid, the spheres */
+	uint64_t thermal_bytes;	 /* the thermal stage's scratch, per particle */
+	uint64_t surface_bytes;	 /* marching cubes: field, offsets, triangles */
+	uint64_t bvh_bytes;	 /* the surface's BVH and its build's scratch */
+	uint32_t triangles;	 /* surface triangles expected: 2 per exposed face */
 	uint64_t total_bytes;
-	uint64_t available_bytes; /* the machine's free memory; 0 = unknown */
+	uint64_t available_bytes;  /* the machine's free memory; 0 = unknown */
+	char available_from[48];   /* where that came from: "MemAvailable" ... */
+	uint64_t photons_per_step; /* the sources' photons, each time step */
+	uint64_t steps;		   /* time steps of the whole run */
+	uint64_t rays_per_frame;   /* pixels x (max_depth + 1), at most */
 };
 
 /**
@@ -98,8 +106,10 @@ struct thaw_run_estimate {
  * the lattice each resolution makes of it and whether any cell is inside,
  * the thermal plan (a dt past the stability limit), the water stage's
  * settings, the tracers' checks, the output folder, and an estimate of the
- * memory (lattice, image, water budget) against the machine's available
- * memory (MemAvailable; THAW_MEMORY_AVAILABLE, in bytes, overrides it).
+ * memory (lattice, thermal scratch, image, water budget, marching cubes,
+ * BVH) against the machine's available memory (MemAvailable of
+ * /proc/meminfo, else sysconf's free pages; THAW_MEMORY_AVAILABLE, in
+ * bytes, overrides both), and of the work (photons, steps, rays).
  * thaw check calls it; thaw_run calls it first.  est may be NULL.  Errors
  * name the scene file and the key: THAW_ERR_MODEL, THAW_ERR_IO,
  * THAW_ERR_RANGE (a memory estimate above what is available too).
@@ -107,7 +117,8 @@ struct thaw_run_estimate {
 enum thaw_status thaw_run_check(const struct thaw_scene *scene, struct thaw_run_estimate *est,
 				struct thaw_error *err);
 
-/** Print the estimate: bodies, lattice, memory ("# " comment lines). */
+/** Print the estimate: bodies, lattice, memory, work ("# " comment
+ *  lines). */
 void thaw_run_estimate_print(const struct thaw_run_estimate *est, FILE *f);
 
 /** The scene's thermal settings as the thermal stage takes them (the one

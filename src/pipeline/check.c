@@ -41,12 +41,15 @@ static uint64_t image_bytes(const struct thaw_scene *s)
 }
 
 /* MemAvailable of /proc/meminfo, else the free pages; 0 when unknown.
- * THAW_MEMORY_AVAILABLE (bytes) overrides both, for tests. */
-static uint64_t available_memory(void)
+ * THAW_MEMORY_AVAILABLE (bytes) overrides both, for tests.  from says
+ * which it was. */
+static uint64_t available_memory(char *from, size_t size)
 {
 	const char *env = getenv("THAW_MEMORY_AVAILABLE");
-	if (env && *env)
+	if (env && *env) {
+		snprintf(from, size, "THAW_MEMORY_AVAILABLE");
 		return strtoull(env, NULL, 10);
+	}
 	FILE *f = fopen("/proc/meminfo", "r");
 	char line[256];
 	unsigned long long kb = 0;
@@ -55,13 +58,18 @@ static uint64_t available_memory(void)
 			break;
 	if (f)
 		fclose(f);
-	if (kb)
+	if (kb) {
+		snprintf(from, size, "MemAvailable");
 		return (uint64_t)kb * 1024;
+	}
 #ifdef _SC_AVPHYS_PAGES
-	long pages = sysconf(_SC_AVPHYS_PAGES), size = sysconf(_SC_PAGESIZE);
-	if (pages > 0 && size > 0)
-		return (uint64_t)pages * (uint64_t)size;
+	long pages = sysconf(_SC_AVPHYS_PAGES), psize = sysconf(_SC_PAGESIZE);
+	if (pages > 0 && psize > 0) {
+		snprintf(from, size, "sysconf(_SC_AVPHYS_PAGES)");
+		return (uint64_t)pages * (uint64_t)psize;
+	}
 #endif
+	snprintf(from, size, "unknown");
 	return 0;
 }
 
@@ -70,22 +78,70 @@ static double mib(uint64_t bytes)
 	return (double)bytes / (1024.0 * 1024.0);
 }
 
-/* Refuse a run whose estimate is above the memory available, naming the key
- * that asks for most of it. */
+/* Refuse a run whose estimate is above the memory available, naming the
+ * key that asks for most of it: the image is render.width x
+ * render.height's, everything else grows with the finest body's
+ * resolution (the lattice, its particles, the surface and the water
+ * slots, 4 per particle). */
 static enum thaw_status fits(const struct thaw_scene *s, const struct thaw_run_estimate *e,
-			     uint64_t lattice, uint64_t water, int fine, struct thaw_error *err)
+			     uint64_t lattice, uint64_t rest, int fine, struct thaw_error *err)
 {
-	uint64_t image = image_bytes(s), total = lattice + image + water;
+	uint64_t image = image_bytes(s), total = lattice + image + rest;
 	if (!e->available_bytes || total <= e->available_bytes)
 		return THAW_OK;
 	char key[64] = "render.width";
-	if (image < lattice + water)
+	if (image < lattice + rest)
 		snprintf(key, sizeof(key), "ice[%d].resolution", fine);
-	return thaw_error_set(
-		err, THAW_ERR_RANGE, s->path, 0, 0, key,
-		"the run needs about %.0f MiB (lattice %.0f, image %.0f, water %.0f), "
-		"above the %.0f MiB of memory available",
-		mib(total), mib(lattice), mib(image), mib(water), mib(e->available_bytes));
+	return thaw_error_set(err, THAW_ERR_RANGE, s->path, 0, 0, key,
+			      "the run needs about %.0f MiB: %.0f for ice[%d].resolution's lattice "
+			      "and the stages it sizes, %.0f for the render.width x render.height "
+			      "image; %.0f MiB of memory is available (%s)",
+			      mib(total), mib(lattice + rest), fine, mib(image),
+			      mib(e->available_bytes), e->available_from);
+}
+
+/* What the stages after voxelizing hold, from the lattice that is built:
+ * the thermal scratch (thermal_ref.c: q, carry, photon_q, hits, two areas,
+ * a dirty flag: 25 bytes a particle), the marching grid at one cell a
+ * voxel with THAW_SURFACE_DEFAULT_SUPPORT's margin of 2 (a float a vertex,
+ * an offset a cell, a strength a particle), the triangles, 2 a face of ice
+ * open to the air (the surface of frame 0: measured within the ratio
+ * docs/reliability.md gives), 72 bytes each, and their BVH (its nodes and
+ * thaw_bvh_build_ref's scratch, 9 words a triangle). */
+static void estimate_stages(const struct thaw_ice *ice, struct thaw_run_estimate *e)
+{
+	uint64_t exposed = 0, n = ice->count;
+	for (uint64_t i = 0; i < n; i++)
+		if (ice->alive[i])
+			for (int k = 0; k < 6; k++)
+				exposed += ice->nbr[6 * i + k] == THAW_NBR_NONE;
+	uint64_t tris = 2 * exposed, verts = 1, cells = 1;
+	if (tris > UINT32_MAX)
+		tris = UINT32_MAX;
+	for (int a = 0; a < 3; a++) {
+		verts *= (uint64_t)ice->dims[a] + 4;
+		cells *= (uint64_t)ice->dims[a] + 3;
+	}
+	e->triangles = (uint32_t)tris;
+	e->thermal_bytes = 25 * n;
+	e->surface_bytes = 4 * verts + 4 * cells + 4 * n + tris * THAW_TRACE_FLOATS_PER_TRI * 4;
+	e->bvh_bytes =
+		(uint64_t)thaw_bvh_node_count((uint32_t)tris) * sizeof(struct thaw_bvh_node) +
+		tris * 9 * 4;
+}
+
+/* The work: the sources' photons a step, the steps, the rays a frame. */
+static void estimate_work(const struct thaw_scene *s, struct thaw_run_estimate *e)
+{
+	e->photons_per_step = 0;
+	for (int i = 0; i < s->source_count; i++)
+		e->photons_per_step += (uint64_t)s->sources[i].photons;
+	e->steps = (uint64_t)s->simulation.frames > 1
+			   ? ((uint64_t)s->simulation.frames - 1) *
+				     (uint64_t)s->simulation.steps_per_frame
+			   : 0;
+	e->rays_per_frame =
+		(uint64_t)s->render.width * s->render.height * ((uint64_t)s->render.max_depth + 1);
 }
 
 /* An import, lattice or voxelization refusal of body i: the lattice's
@@ -334,10 +390,12 @@ enum thaw_status run_prepare(struct run *r, struct thaw_run_estimate *e, struct 
 	int fine = 0;
 
 	memset(e, 0, sizeof(*e));
-	e->available_bytes = available_memory();
+	e->available_bytes = available_memory(e->available_from, sizeof(e->available_from));
 	e->image_bytes = image_bytes(s);
+	estimate_work(s, e);
 	if ((st = build_ice(r, e, &fine, err)))
 		return st;
+	estimate_stages(r->ice, e);
 	struct thaw_thermal_params tp = thaw_scene_thermal_params(s);
 	if ((st = thaw_thermal_params_check(r->ice, &tp, err))) {
 		/* The scene's table keeps every param in range: what is left is
@@ -360,8 +418,9 @@ enum thaw_status run_prepare(struct run *r, struct thaw_run_estimate *e, struct 
 	if ((st = thaw_trace_scene_check(s, err)) || (st = run_state_load(r, err)) ||
 	    (st = dir_check(s, r->state != NULL, err)))
 		return st;
-	e->total_bytes = e->lattice_bytes + e->image_bytes + e->water_bytes;
-	return fits(s, e, e->lattice_bytes, e->water_bytes, fine, err);
+	uint64_t rest = e->thermal_bytes + e->surface_bytes + e->bvh_bytes + e->water_bytes;
+	e->total_bytes = e->lattice_bytes + e->image_bytes + rest;
+	return fits(s, e, e->lattice_bytes, rest, fine, err);
 }
 
 enum thaw_status thaw_run_check(const struct thaw_scene *scene, struct thaw_run_estimate *est,
@@ -386,11 +445,21 @@ void thaw_run_estimate_print(const struct thaw_run_estimate *e, FILE *f)
 	}
 	fprintf(f, "# lattice: %d x %d x %d cells, h = %.4g m, %u ice particles (%s)\n", e->dims[0],
 		e->dims[1], e->dims[2], e->h, e->particles, e->voxel_method);
-	fprintf(f, "# memory: about %.1f MiB: lattice %.1f, image %.1f, water %.1f (%u slots)",
-		mib(e->total_bytes), mib(e->lattice_bytes), mib(e->image_bytes),
-		mib(e->water_bytes), e->water_capacity);
+	fprintf(f,
+		"# memory: about %.1f MiB: lattice %.1f, thermal %.1f, water %.1f (%u slots), "
+		"surface %.1f (about %u triangles), BVH %.1f, image %.1f",
+		mib(e->total_bytes), mib(e->lattice_bytes), mib(e->thermal_bytes),
+		mib(e->water_bytes), e->water_capacity, mib(e->surface_bytes), e->triangles,
+		mib(e->bvh_bytes), mib(e->image_bytes));
 	if (e->available_bytes)
-		fprintf(f, "; %.0f MiB available\n", mib(e->available_bytes));
+		fprintf(f, "; %.0f MiB available (%s)\n", mib(e->available_bytes),
+			e->available_from);
 	else
 		fprintf(f, "; available memory unknown\n");
+	fprintf(f,
+		"# work: %llu time steps, %llu photons a step (%.3g in all), up to %llu rays a "
+		"frame\n",
+		(unsigned long long)e->steps, (unsigned long long)e->photons_per_step,
+		(double)e->photons_per_step * (double)e->steps,
+		(unsigned long long)e->rays_per_frame);
 }

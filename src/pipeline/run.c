@@ -130,9 +130,16 @@ static enum thaw_status open_run(struct run *r, const struct thaw_run_desc *desc
 	thaw_log_info("voxelized: %u ice particles on a %dx%dx%d lattice, h = %.4g m (%s)",
 		      r->ice->count, r->ice->dims[0], r->ice->dims[1], r->ice->dims[2], r->ice->h,
 		      rep->voxel_method);
-	thaw_log_verbose("memory: about %.1f MiB (lattice %.1f, image %.1f, water %.1f)",
-			 MIB(est.total_bytes), MIB(est.lattice_bytes), MIB(est.image_bytes),
-			 MIB(est.water_bytes));
+	thaw_log_verbose("memory: about %.1f MiB (lattice %.1f, thermal %.1f, water %.1f, surface "
+			 "%.1f for about %u triangles, BVH %.1f, image %.1f); %.0f MiB available "
+			 "(%s)",
+			 MIB(est.total_bytes), MIB(est.lattice_bytes), MIB(est.thermal_bytes),
+			 MIB(est.water_bytes), MIB(est.surface_bytes), est.triangles,
+			 MIB(est.bvh_bytes), MIB(est.image_bytes), MIB(est.available_bytes),
+			 est.available_from);
+	thaw_log_verbose("work: %llu time steps, %llu photons a step, up to %llu rays a frame",
+			 (unsigned long long)est.steps, (unsigned long long)est.photons_per_step,
+			 (unsigned long long)est.rays_per_frame);
 	/* A resumed state goes into the host arrays before the backends
 	 * upload them; the water stage is made from the scene's ice first. */
 	if ((s->water.enabled && (st = run_open_water(r, err))) ||
