@@ -346,6 +346,9 @@ def main():
                              b'3 0 1 3\n3 0 2 3\n3 1 2 3\n', '1000000000'),
             'faces.off': (b'OFF 4 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n'
                           b'3 0 2 3\n3 1 2 3\n', '1000000000'),
+            # the fuzzer's: assimp takes the counts across lines
+            'lines.off': (b'OFF\n1000000000\n1000000000 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n'
+                          b'3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n', '1000000000'),
         }
         for name, (data, count) in crafted.items():
             with open(os.path.join(tmp, name), 'wb') as f:

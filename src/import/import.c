@@ -318,9 +318,11 @@ static enum thaw_status check_off(FILE *f, const char *path, long size, struct t
 {
 	char line[PLY_LINE_MAX];
 	long consumed = 0;
-	int bad = 0, r, first = 1;
-	unsigned long long counts[3];
-	for (;;) {
+	int bad = 0, r, first = 1, have = 0;
+	unsigned long long counts[2] = {0, 0};
+	/* assimp reads the counts as the next numbers, across lines ("OFF 10",
+	 * then "1000000000 4 0" is 10 vertices and 10^9 faces). */
+	while (have < 2) {
 		r = ply_line(f, line, &consumed, &bad);
 		if (r < 0)
 			return thaw_error_set(
@@ -331,23 +333,23 @@ static enum thaw_status check_off(FILE *f, const char *path, long size, struct t
 		if (!r)
 			return THAW_OK; /* no counts: assimp refuses it itself */
 		char *p = line + strspn(line, " \t");
-		if (!*p || *p == '#')
-			continue;
-		if (first) {
+		if (first && *p && *p != '#') {
 			first = 0;
-			/* the keyword line may carry the counts after it */
+			/* the keyword, when there is one, may carry counts after it */
 			char *word_end = p + strcspn(p, " \t");
-			size_t n = (size_t)(word_end - p);
-			if (n >= 3 && !strncasecmp(word_end - 3, "OFF", 3)) {
-				p = word_end + strspn(word_end, " \t");
-				if (!*p || *p == '#')
-					continue;
-			}
+			if (word_end - p >= 3 && !strncasecmp(word_end - 3, "OFF", 3))
+				p = word_end;
 		}
-		int k = sscanf(p, "%llu %llu %llu", &counts[0], &counts[1], &counts[2]);
-		if (k < 2)
-			return THAW_OK; /* not counts: assimp's to refuse */
-		break;
+		while (have < 2) {
+			p += strspn(p, " \t");
+			if (!*p || *p == '#')
+				break;
+			if (*p < '0' || *p > '9')
+				return THAW_OK; /* not a count: assimp's to refuse */
+			char *e;
+			counts[have++] = strtoull(p, &e, 10);
+			p = e;
+		}
 	}
 	unsigned long long body = (unsigned long long)(size > consumed ? size - consumed : 0) + 1;
 	if (counts[0] > body / 6 || counts[1] > body / 2 || counts[0] * 6 + counts[1] * 2 > body)
