@@ -85,11 +85,26 @@ static void check_mesh(const struct thaw_mesh *m)
 		fuzz_fail("the report does not count the mesh", &none);
 }
 
+/* Whether format i is fuzzed: THAW_FUZZ_MODEL_FORMATS, when set, lists the
+ * tags of those that are ("PSF": PLY, STL and OFF, leaving out OBJ, whose
+ * assimp reader fills a 16 MiB buffer for every input; '-' the formats by
+ * content).  An input of another format returns at once. */
+static int format_on(size_t i)
+{
+	static const char *only;
+	static int read;
+	if (!read++)
+		only = getenv("THAW_FUZZ_MODEL_FORMATS");
+	return !only || strchr(only, formats[i].tag ? formats[i].tag : '-');
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
 	size_t i = 0;
 	while (i + 1 < FORMAT_COUNT && (!size || data[0] != formats[i].tag))
 		i++;
+	if (!format_on(i))
+		return 0;
 	const char *path = tmp_file(i);
 	if (size) {
 		data++;
