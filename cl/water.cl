@@ -358,19 +358,22 @@ __kernel void water_dfsph_kick(uint n, float dt, __global const float *vel,
 		      thaw_f3_add(thaw_f3_load(vel, i), thaw_f3_scale(thaw_f3_load(acc, i), dt)));
 }
 
-/* Viscosity, Eq. 3.14, contact, gravity: WCSPH's forces with prho2 = 0. */
-__kernel void water_dfsph_force(struct thaw_water_k k, uint n, __global const float *pos,
-				__global const float *vel, __global const uint *pvq,
-				__global const float *density, __global const float *prho2,
-				__global const uint *cell_start, __global const int *cell,
-				__global const uchar *alive, __global float *acc)
+/* Viscosity, Eq. 3.14, contact, gravity: WCSPH's forces with prho2 = 0,
+ * from the density pass's neighbour lists. */
+__kernel void water_dfsph_force(struct thaw_water_k k, uint n, uint stride,
+				__global const uint *list_n, __global const uint *lj,
+				__global const float *pos, __global const float *vel,
+				__global const uint *pvq, __global const float *density,
+				__global const float *prho2, __global const uint *cell_start,
+				__global const int *cell, __global const uchar *alive,
+				__global float *acc)
 {
 	uint i = get_global_id(0);
 	if (i >= n)
 		return;
 	thaw_f3_store(acc, i,
-		      thaw_water_force_acc(&k, i, pos, vel, pvq, density, prho2, cell_start, cell,
-					   alive));
+		      thaw_water_force_acc_list(&k, i, stride, list_n, lj, pos, vel, pvq, density,
+						prho2, cell_start, cell, alive));
 }
 
 /* The move: the velocities after the density solve, its accelerations

@@ -44,6 +44,27 @@ static inline void thaw_water_atomic_min(thaw_u32 *p, thaw_u32 v)
 #define THAW_WATER_ATOMIC_MIN(p, v) thaw_water_atomic_min((p), (v))
 #endif
 
+/*
+ * fmaxf and fminf as the C twin's hot loops need them: glibc's are calls
+ * (GCC inlines them only without NaNs and signed zeros), these are one
+ * maxss or minss and return what glibc's return for every input, NaN
+ * included (a > b ? a : b, the other one when one is a NaN).  OpenCL's
+ * fmax and fmin are built in.
+ */
+#ifdef __OPENCL_VERSION__
+#define thaw_water_max fmax
+#define thaw_water_min fmin
+#else
+static inline float thaw_water_max(float a, float b)
+{
+	return a > b || b != b ? a : b;
+}
+static inline float thaw_water_min(float a, float b)
+{
+	return a < b || b != b ? a : b;
+}
+#endif
+
 /* Flags in struct thaw_water_k and struct thaw_water_params. */
 #define THAW_WATER_NO_TENSION  1 /* drop Eq. 3.14 (validation against inviscid data) */
 #define THAW_WATER_NO_TRANSFER 2 /* no virtual water transfer, creation or absorption */
@@ -145,15 +166,16 @@ THAW_KFN thaw_i32 thaw_water_lattice_coord(const struct thaw_water_k *k, float p
 {
 	float u = (p - k->lorigin[axis]) * k->inv_h_ice;
 	/* Clamp before converting: far positions must not overflow an int. */
-	return (thaw_i32)floorf(fminf(fmaxf(u, -2.0f), (float)k->lat[axis] + 1.0f));
+	return (thaw_i32)floorf(
+		thaw_water_min(thaw_water_max(u, -2.0f), (float)k->lat[axis] + 1.0f));
 }
 
 /* Keep p inside the domain walls; returns the clamped position. */
 THAW_KFN thaw_f3 thaw_water_clamp_domain(const struct thaw_water_k *k, thaw_f3 p)
 {
-	return thaw_f3_make(fminf(fmaxf(p.x, k->bmin[0]), k->bmax[0]),
-			    fminf(fmaxf(p.y, k->bmin[1]), k->bmax[1]),
-			    fminf(fmaxf(p.z, k->bmin[2]), k->bmax[2]));
+	return thaw_f3_make(thaw_water_min(thaw_water_max(p.x, k->bmin[0]), k->bmax[0]),
+			    thaw_water_min(thaw_water_max(p.y, k->bmin[1]), k->bmax[1]),
+			    thaw_water_min(thaw_water_max(p.z, k->bmin[2]), k->bmax[2]));
 }
 
 /* Write one new water particle into slot s. */

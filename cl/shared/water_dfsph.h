@@ -151,51 +151,48 @@ thaw_water_dfsph_density(const struct thaw_water_k *k, thaw_u32 i, const THAW_GL
 	/* sum of me; me and mh of i's own images (S_self, Q) */
 	thaw_f3 sme = zero, gself = zero, qself = zero;
 	thaw_u32 n = 0, e = 0, base = i * stride;
-	struct thaw_water_cells it = thaw_water_cells_around(k, xi, 1);
-	for (thaw_i32 c; (c = thaw_water_cells_next(k, xi, k->radius2, &it)) >= 0;) {
-		for (thaw_u32 j = cell_start[c]; j < cell_start[c + 1]; j++) {
-			thaw_f3 xj = thaw_f3_load(pos, j), d = thaw_f3_sub(xi, xj);
-			float r2 = thaw_f3_dot(d, d);
-			if (r2 >= k->radius2 || !thaw_water_in_cell(k, &it, xj))
-				continue;
-			float m = (float)pvq[j] * k->mass_q, wj = thaw_water_w(k, r2);
-			thaw_f3 ge = zero, gh = zero;
-			if (near) {
-				struct thaw_water_dfsph_img s =
-					thaw_water_dfsph_images(k, near, xi, xj, zero, zero);
-				wj += s.w;
-				n += (thaw_u32)s.n;
-				ge = s.gd;
-				gh = s.gmd;
-			}
-			water += (float)pvq[j] * wj;
-			if (j == i) {
-				if (!near)
-					continue;
-				gself = thaw_f3_scale(ge, m);
-				qself = thaw_f3_scale(gh, m);
-			} else {
-				n++;
-				d = thaw_water_dfsph_d(k, i, j, d, &r2);
-				thaw_f3 gd = thaw_f3_scale(d, thaw_water_grad(k, r2));
-				ge = thaw_f3_add(ge, gd);
-				gh = thaw_f3_add(gh, gd);
-				sq += m * thaw_f3_dot(gh, gh); /* m_j |h_j|^2 */
-			}
-			thaw_f3 me = thaw_f3_scale(ge, m);
-			sme = thaw_f3_add(sme, me);
-			if (e < stride) {
-				lj[base + e] = j;
-				thaw_f3_store(lme, base + e, me);
-				thaw_f3_store(lmh, base + e, thaw_f3_scale(gh, m));
-			}
-			e++;
+	struct thaw_water_nbrs nb = thaw_water_nbrs_around(k, xi);
+	for (thaw_i32 jn; (jn = thaw_water_nbrs_next(k, xi, pos, cell_start, &nb)) >= 0;) {
+		thaw_u32 j = (thaw_u32)jn;
+		thaw_f3 xj = thaw_f3_load(pos, j), d = thaw_f3_sub(xi, xj);
+		float r2 = thaw_f3_dot(d, d);
+		float m = (float)pvq[j] * k->mass_q, wj = thaw_water_w(k, r2);
+		thaw_f3 ge = zero, gh = zero;
+		if (near) {
+			struct thaw_water_dfsph_img s =
+				thaw_water_dfsph_images(k, near, xi, xj, zero, zero);
+			wj += s.w;
+			n += (thaw_u32)s.n;
+			ge = s.gd;
+			gh = s.gmd;
 		}
+		water += (float)pvq[j] * wj;
+		if (j == i) {
+			if (!near)
+				continue;
+			gself = thaw_f3_scale(ge, m);
+			qself = thaw_f3_scale(gh, m);
+		} else {
+			n++;
+			d = thaw_water_dfsph_d(k, i, j, d, &r2);
+			thaw_f3 gd = thaw_f3_scale(d, thaw_water_grad(k, r2));
+			ge = thaw_f3_add(ge, gd);
+			gh = thaw_f3_add(gh, gd);
+			sq += m * thaw_f3_dot(gh, gh); /* m_j |h_j|^2 */
+		}
+		thaw_f3 me = thaw_f3_scale(ge, m);
+		sme = thaw_f3_add(sme, me);
+		if (e < stride) {
+			lj[base + e] = j;
+			thaw_f3_store(lme, base + e, me);
+			thaw_f3_store(lmh, base + e, thaw_f3_scale(gh, m));
+		}
+		e++;
 	}
 	float ice = 0.0f;
 	thaw_f3 gice = zero;
 	struct thaw_water_ices it_ice = thaw_water_ices_around(k, xi, k->radius);
-	for (thaw_f3 d; thaw_water_ices_next(k, cell, alive, xi, &it_ice, &d);) {
+	for (thaw_f3 d; thaw_water_ices_next_within(k, cell, alive, xi, &it_ice, &d);) {
 		float r2 = thaw_f3_dot(d, d);
 		if (r2 >= k->radius2)
 			continue;

@@ -38,7 +38,7 @@ THAW_KFN float thaw_water_grad(const struct thaw_water_k *k, float r2)
  * THAW_WATER_EOS_MAX, so a pile-up cannot overflow. */
 THAW_KFN float thaw_water_eos(const struct thaw_water_k *k, float rho)
 {
-	float x = fminf(fmaxf(rho / k->rho0, 1.0f), THAW_WATER_EOS_MAX);
+	float x = thaw_water_min(thaw_water_max(rho / k->rho0, 1.0f), THAW_WATER_EOS_MAX);
 	float x2 = x * x;
 	return k->eos_b * (x2 * x2 * x2 * x - 1.0f);
 }
@@ -81,7 +81,7 @@ THAW_KFN int thaw_water_image_axis(const struct thaw_water_k *k, thaw_i32 near, 
 THAW_KFN thaw_i32 thaw_water_grid_coord(const struct thaw_water_k *k, float p, int axis)
 {
 	float u = (p - k->bmin[axis]) * k->inv_radius;
-	u = fminf(fmaxf(u, 0.0f), (float)(k->gdims[axis] - 1));
+	u = thaw_water_min(thaw_water_max(u, 0.0f), (float)(k->gdims[axis] - 1));
 	return (thaw_i32)u;
 }
 
@@ -117,9 +117,9 @@ THAW_KFN float thaw_water_cell_gap2(const struct thaw_water_k *k, thaw_f3 x, tha
 {
 	float lo0 = k->bmin[0] + (float)cx * k->radius, lo1 = k->bmin[1] + (float)cy * k->radius;
 	float lo2 = k->bmin[2] + (float)cz * k->radius;
-	float g0 = fmaxf(fmaxf(lo0 - x.x, x.x - (lo0 + k->radius)), 0.0f);
-	float g1 = fmaxf(fmaxf(lo1 - x.y, x.y - (lo1 + k->radius)), 0.0f);
-	float g2 = fmaxf(fmaxf(lo2 - x.z, x.z - (lo2 + k->radius)), 0.0f);
+	float g0 = thaw_water_max(thaw_water_max(lo0 - x.x, x.x - (lo0 + k->radius)), 0.0f);
+	float g1 = thaw_water_max(thaw_water_max(lo1 - x.y, x.y - (lo1 + k->radius)), 0.0f);
+	float g2 = thaw_water_max(thaw_water_max(lo2 - x.z, x.z - (lo2 + k->radius)), 0.0f);
 	return g0 * g0 + g1 * g1 + g2 * g2;
 }
 
@@ -147,12 +147,19 @@ THAW_KFN thaw_i32 thaw_water_cell_near(const struct thaw_water_k *k, thaw_f3 x, 
  *   struct thaw_water_cells it = thaw_water_cells_around(k, x, 1);
  *   for (thaw_i32 b; (b = thaw_water_cells_next(k, x, k->radius2, &it)) >= 0;)
  *           for (thaw_u32 j = cell_start[b]; j < cell_start[b + 1]; j++) ...
+ *
+ * Up to THAW_WATER_REACH_MAX, the per-axis terms of thaw_water_cell_gap2
+ * are worked out once, at the start (the same bits: each depends on one
+ * axis's offset only, and they are added in its order).
  */
+#define THAW_WATER_REACH_MAX 2
 struct thaw_water_cells {
 	thaw_i32 cx, cy, cz; /* x's own cell */
 	thaw_i32 reach;
 	thaw_i32 ox, oy, oz; /* the next cell's offset from it */
 	thaw_u32 cell;	     /* the cell last returned */
+	/* gap^2 to the cell at offset o on each axis, at [axis][o + reach] */
+	float g2[3][2 * THAW_WATER_REACH_MAX + 1];
 };
 
 THAW_KFN struct thaw_water_cells thaw_water_cells_around(const struct thaw_water_k *k, thaw_f3 x,
@@ -164,6 +171,17 @@ THAW_KFN struct thaw_water_cells thaw_water_cells_around(const struct thaw_water
 	it.cz = thaw_water_grid_coord(k, x.z, 2);
 	it.reach = reach;
 	it.ox = it.oy = it.oz = -reach;
+	it.cell = 0;
+	float p[3] = {x.x, x.y, x.z};
+	thaw_i32 own[3] = {it.cx, it.cy, it.cz};
+	for (int a = 0; a < 3; a++)
+		for (thaw_i32 o = -reach; o <= reach && reach <= THAW_WATER_REACH_MAX; o++) {
+			/* thaw_water_cell_gap2's term for this axis */
+			float lo = k->bmin[a] + (float)(own[a] + o) * k->radius;
+			float g = thaw_water_max(thaw_water_max(lo - p[a], p[a] - (lo + k->radius)),
+						 0.0f);
+			it.g2[a][o + reach] = g * g;
+		}
 	return it;
 }
 
@@ -176,14 +194,26 @@ THAW_KFN thaw_i32 thaw_water_cells_next(const struct thaw_water_k *k, thaw_f3 x,
 					struct thaw_water_cells *it)
 {
 	while (it->oz <= it->reach) {
-		thaw_i32 c = thaw_water_cell_near(k, x, it->cx + it->ox, it->cy + it->oy,
-						  it->cz + it->oz, limit2);
-		if (++it->ox > it->reach) {
-			it->ox = -it->reach;
-			if (++it->oy > it->reach) {
-				it->oy = -it->reach;
+		thaw_i32 ox = it->ox, oy = it->oy, oz = it->oz, r = it->reach, c;
+		if (++it->ox > r) {
+			it->ox = -r;
+			if (++it->oy > r) {
+				it->oy = -r;
 				it->oz++;
 			}
+		}
+		if (r > THAW_WATER_REACH_MAX) {
+			c = thaw_water_cell_near(k, x, it->cx + ox, it->cy + oy, it->cz + oz,
+						 limit2);
+		} else {
+			thaw_i32 gx = it->cx + ox, gy = it->cy + oy, gz = it->cz + oz;
+			if (gx < 0 || gy < 0 || gz < 0 || gx >= k->gdims[0] || gy >= k->gdims[1] ||
+			    gz >= k->gdims[2] ||
+			    it->g2[0][ox + r] + it->g2[1][oy + r] + it->g2[2][oz + r] >= limit2)
+				continue;
+			c = (thaw_i32)(((thaw_u32)gz * (thaw_u32)k->gdims[1] + (thaw_u32)gy) *
+					       (thaw_u32)k->gdims[0] +
+				       (thaw_u32)gx);
 		}
 		if (c >= 0) {
 			it->cell = (thaw_u32)c;
@@ -198,6 +228,79 @@ THAW_KFN int thaw_water_in_cell(const struct thaw_water_k *k, const struct thaw_
 				thaw_f3 xj)
 {
 	return !k->hashed || thaw_water_cell_of(k, xj) == it->cell;
+}
+
+/* Candidates a neighbour sum tests from one cell's range at a time. */
+#define THAW_WATER_HIT_BLOCK 32u
+
+/*
+ * The slots j in [begin, end) (at most THAW_WATER_HIT_BLOCK) closer to xi
+ * than R, in order, into hit; returns how many.  Branch-free: about one
+ * candidate in five of the cells visited is within R, and the test in a
+ * sum's inner loop was mispredicted often.
+ */
+THAW_KFN thaw_u32 thaw_water_hits(const struct thaw_water_k *k, thaw_f3 xi,
+				  const THAW_GLOBAL float *pos, thaw_u32 begin, thaw_u32 end,
+				  thaw_u32 *hit)
+{
+	thaw_u32 m = 0;
+	for (thaw_u32 j = begin; j < end; j++) {
+		thaw_f3 d = thaw_f3_sub(xi, thaw_f3_load(pos, j));
+		hit[m] = j;
+		m += thaw_f3_dot(d, d) < k->radius2 ? 1u : 0u;
+	}
+	return m;
+}
+
+/*
+ * The water neighbours of xi for the SPH sums: every slot j within R of
+ * xi (itself included), in the grid's visiting order and, inside a cell,
+ * slot order; a hashed bucket's other cells left out (thaw_water_in_cell):
+ *
+ *   struct thaw_water_nbrs nb = thaw_water_nbrs_around(k, xi);
+ *   for (thaw_i32 j; (j = thaw_water_nbrs_next(k, xi, pos, cell_start, &nb)) >= 0;) ...
+ */
+struct thaw_water_nbrs {
+	struct thaw_water_cells cells;
+	thaw_u32 b, end; /* the rest of the current cell's range */
+	thaw_u32 h, nh;	 /* the next hit, the hits of the block */
+	thaw_u32 hit[THAW_WATER_HIT_BLOCK];
+};
+
+THAW_KFN struct thaw_water_nbrs thaw_water_nbrs_around(const struct thaw_water_k *k, thaw_f3 xi)
+{
+	struct thaw_water_nbrs nb;
+	nb.cells = thaw_water_cells_around(k, xi, 1);
+	nb.b = nb.end = nb.h = nb.nh = 0;
+	return nb;
+}
+
+THAW_KFN thaw_i32 thaw_water_nbrs_next(const struct thaw_water_k *k, thaw_f3 xi,
+				       const THAW_GLOBAL float *pos,
+				       const THAW_GLOBAL thaw_u32 *cell_start,
+				       struct thaw_water_nbrs *nb)
+{
+	for (;;) {
+		while (nb->h < nb->nh) {
+			thaw_u32 j = nb->hit[nb->h++];
+			if (thaw_water_in_cell(k, &nb->cells, thaw_f3_load(pos, j)))
+				return (thaw_i32)j;
+		}
+		if (nb->b < nb->end) {
+			thaw_u32 bend = nb->end - nb->b > THAW_WATER_HIT_BLOCK
+						? nb->b + THAW_WATER_HIT_BLOCK
+						: nb->end;
+			nb->nh = thaw_water_hits(k, xi, pos, nb->b, bend, nb->hit);
+			nb->h = 0;
+			nb->b = bend;
+			continue;
+		}
+		thaw_i32 c = thaw_water_cells_next(k, xi, k->radius2, &nb->cells);
+		if (c < 0)
+			return -1;
+		nb->b = cell_start[c];
+		nb->end = cell_start[c + 1];
+	}
 }
 
 /*
@@ -250,9 +353,10 @@ THAW_KFN void thaw_water_ice_range_r(const struct thaw_water_k *k, float x, int 
 {
 	float u = (x - k->lorigin[axis]) * k->inv_h_ice - 0.5f;
 	float r = radius * k->inv_h_ice;
-	float a = fmaxf(ceilf(u - r), 0.0f), b = fminf(floorf(u + r), (float)(k->lat[axis] - 1));
-	*lo = (thaw_i32)fminf(a, (float)k->lat[axis]);
-	*hi = (thaw_i32)fmaxf(b, -1.0f);
+	float a = thaw_water_max(ceilf(u - r), 0.0f);
+	float b = thaw_water_min(floorf(u + r), (float)(k->lat[axis] - 1));
+	*lo = (thaw_i32)thaw_water_min(a, (float)k->lat[axis]);
+	*hi = (thaw_i32)thaw_water_max(b, -1.0f);
 }
 
 /*
@@ -305,49 +409,105 @@ THAW_KFN int thaw_water_ices_next(const struct thaw_water_k *k, const THAW_GLOBA
 	return 0;
 }
 
-/* SPH density of particle i: water neighbours (itself included) and their
- * images in the walls near i, ice boundary particles; then Tait. */
-THAW_KFN void thaw_water_density(const struct thaw_water_k *k, thaw_u32 i,
-				 const THAW_GLOBAL float *pos, const THAW_GLOBAL thaw_u32 *pvq,
-				 const THAW_GLOBAL thaw_u32 *cell_start,
-				 const THAW_GLOBAL thaw_i32 *cell,
-				 const THAW_GLOBAL thaw_water_u8 *alive, THAW_GLOBAL float *density,
-				 THAW_GLOBAL float *prho2)
+/*
+ * thaw_water_ices_next for the SPH sums, which keep only the ice closer
+ * than R (r2 = d . d < k->radius2): it skips a row of the range whose
+ * dy^2 + dz^2 is already >= R^2 without looking at it, and a cell whose r2
+ * is, before its lattice look-up.  Skipped cells are exactly those the
+ * sums drop (r2 = (dx^2 + dy^2) + dz^2 >= dy^2 + dz^2, rounding being
+ * monotonic), so the sums are the same bits, from about half the look-ups
+ * (a ball in its box), far fewer where a coarse particle's R spans many
+ * lattice cells.
+ */
+THAW_KFN int thaw_water_ices_next_within(const struct thaw_water_k *k,
+					 const THAW_GLOBAL thaw_i32 *cell,
+					 const THAW_GLOBAL thaw_water_u8 *alive, thaw_f3 x,
+					 struct thaw_water_ices *it, thaw_f3 *d)
 {
+	while (it->z <= it->hi[2]) {
+		thaw_i32 cx = it->x, cy = it->y, cz = it->z;
+		if (cx == it->lo[0]) {
+			thaw_f3 c = thaw_water_cell_centre(k, cx, cy, cz);
+			float dy = x.y - c.y, dz = x.z - c.z;
+			if (dy * dy + dz * dz >= k->radius2) {
+				/* the whole row */
+				it->x = it->lo[0];
+				if (++it->y > it->hi[1]) {
+					it->y = it->lo[1];
+					it->z++;
+				}
+				continue;
+			}
+		}
+		if (++it->x > it->hi[0]) {
+			it->x = it->lo[0];
+			if (++it->y > it->hi[1]) {
+				it->y = it->lo[1];
+				it->z++;
+			}
+		}
+		thaw_f3 e = thaw_f3_sub(x, thaw_water_cell_centre(k, cx, cy, cz));
+		if (thaw_f3_dot(e, e) < k->radius2 &&
+		    thaw_water_ice_at(k, cell, alive, cx, cy, cz) >= 0) {
+			*d = e;
+			return 1;
+		}
+	}
+	return 0;
+}
+
+/* SPH density of particle i: water neighbours (itself included) and their
+ * images in the walls near i, ice boundary particles; then Tait.  With
+ * stride > 0 it also writes i's neighbour list for the force pass
+ * (thaw_water_force_acc_list): at lj[i * stride ..] each water neighbour
+ * within R in visiting order (i itself only when it has images), their
+ * count in list_n[i], entries past stride left out (thaw_water_density:
+ * no list). */
+THAW_KFN void
+thaw_water_density_list(const struct thaw_water_k *k, thaw_u32 i, const THAW_GLOBAL float *pos,
+			const THAW_GLOBAL thaw_u32 *pvq, const THAW_GLOBAL thaw_u32 *cell_start,
+			const THAW_GLOBAL thaw_i32 *cell, const THAW_GLOBAL thaw_water_u8 *alive,
+			THAW_GLOBAL float *density, THAW_GLOBAL float *prho2, thaw_u32 stride,
+			THAW_GLOBAL thaw_u32 *list_n, THAW_GLOBAL thaw_u32 *lj)
+{
+	thaw_u32 e = 0, base = i * stride;
 	thaw_f3 xi = thaw_f3_load(pos, i);
 	thaw_i32 near = thaw_water_near_walls(k, xi);
 	float water = 0.0f;
-	struct thaw_water_cells it = thaw_water_cells_around(k, xi, 1);
-	for (thaw_i32 c; (c = thaw_water_cells_next(k, xi, k->radius2, &it)) >= 0;) {
-		for (thaw_u32 j = cell_start[c]; j < cell_start[c + 1]; j++) {
-			thaw_f3 xj = thaw_f3_load(pos, j), d = thaw_f3_sub(xi, xj);
-			float r2 = thaw_f3_dot(d, d);
-			if (r2 >= k->radius2 || !thaw_water_in_cell(k, &it, xj))
-				continue;
-			float wj = thaw_water_w(k, r2);
-			if (near) {
-				float cx[3], cy[3], cz[3], sx[3], sy[3], sz[3];
-				int nx = thaw_water_image_axis(k, near, 0, xi.x, xj.x, cx, sx);
-				int ny = thaw_water_image_axis(k, near, 1, xi.y, xj.y, cy, sy);
-				int nz = thaw_water_image_axis(k, near, 2, xi.z, xj.z, cz, sz);
-				for (int oz = 0; oz < nz; oz++)
-					for (int oy = 0; oy < ny; oy++)
-						for (int ox = (oy || oz) ? 0 : 1; ox < nx; ox++) {
-							d = thaw_f3_sub(xi,
-									thaw_f3_make(cx[ox], cy[oy],
-										     cz[oz]));
-							r2 = thaw_f3_dot(d, d);
-							if (r2 < k->radius2)
-								wj += thaw_water_w(k, r2);
-						}
-			}
-			water += (float)pvq[j] * wj;
+	struct thaw_water_nbrs nb = thaw_water_nbrs_around(k, xi);
+	for (thaw_i32 jn; (jn = thaw_water_nbrs_next(k, xi, pos, cell_start, &nb)) >= 0;) {
+		thaw_u32 j = (thaw_u32)jn;
+		thaw_f3 xj = thaw_f3_load(pos, j), d = thaw_f3_sub(xi, xj);
+		float r2 = thaw_f3_dot(d, d);
+		float wj = thaw_water_w(k, r2);
+		if (near) {
+			float cx[3], cy[3], cz[3], sx[3], sy[3], sz[3];
+			int nx = thaw_water_image_axis(k, near, 0, xi.x, xj.x, cx, sx);
+			int ny = thaw_water_image_axis(k, near, 1, xi.y, xj.y, cy, sy);
+			int nz = thaw_water_image_axis(k, near, 2, xi.z, xj.z, cz, sz);
+			for (int oz = 0; oz < nz; oz++)
+				for (int oy = 0; oy < ny; oy++)
+					for (int ox = (oy || oz) ? 0 : 1; ox < nx; ox++) {
+						d = thaw_f3_sub(
+							xi, thaw_f3_make(cx[ox], cy[oy], cz[oz]));
+						r2 = thaw_f3_dot(d, d);
+						if (r2 < k->radius2)
+							wj += thaw_water_w(k, r2);
+					}
+		}
+		water += (float)pvq[j] * wj;
+		if (j != i || near) {
+			if (e < stride)
+				lj[base + e] = j;
+			e++;
 		}
 	}
+	if (stride)
+		list_n[i] = e;
 	float rho = water * k->mass_q;
 	float ice = 0.0f;
 	struct thaw_water_ices it_ice = thaw_water_ices_around(k, xi, k->radius);
-	for (thaw_f3 d; thaw_water_ices_next(k, cell, alive, xi, &it_ice, &d);) {
+	for (thaw_f3 d; thaw_water_ices_next_within(k, cell, alive, xi, &it_ice, &d);) {
 		float r2 = thaw_f3_dot(d, d);
 		if (r2 < k->radius2)
 			ice += thaw_water_w(k, r2);
@@ -355,6 +515,17 @@ THAW_KFN void thaw_water_density(const struct thaw_water_k *k, thaw_u32 i,
 	rho += ice * k->mass_ice;
 	density[i] = rho;
 	prho2[i] = thaw_water_eos(k, rho) / (rho * rho);
+}
+
+THAW_KFN void thaw_water_density(const struct thaw_water_k *k, thaw_u32 i,
+				 const THAW_GLOBAL float *pos, const THAW_GLOBAL thaw_u32 *pvq,
+				 const THAW_GLOBAL thaw_u32 *cell_start,
+				 const THAW_GLOBAL thaw_i32 *cell,
+				 const THAW_GLOBAL thaw_water_u8 *alive, THAW_GLOBAL float *density,
+				 THAW_GLOBAL float *prho2)
+{
+	thaw_water_density_list(k, i, pos, pvq, cell_start, cell, alive, density, prho2, 0u,
+				(THAW_GLOBAL thaw_u32 *)0, (THAW_GLOBAL thaw_u32 *)0);
 }
 
 /* Contact repulsion along the unit normal for a gap r below r0, less the
@@ -435,72 +606,63 @@ THAW_KFN thaw_f3 thaw_water_image_force(const struct thaw_water_k *k, thaw_i32 n
 }
 
 /*
- * Eq. 3.11/3.13 for particle i: the acceleration from pressure (symmetric
- * form; ice and walls mirror p_i), Morris viscosity (towards water and the
- * resting ice), Eq. 3.14 tension, the contact repulsion and gravity.  With
- * prho2 all zero it is the non-pressure part DFSPH integrates
- * (shared/water_dfsph.h).
+ * One water neighbour j's share of Eq. 3.11/3.13 on particle i, added to
+ * acc: pressure and viscosity through j's wall images, then (j != i) the
+ * pressure (symmetric form), Morris viscosity, Eq. 3.14 tension and the
+ * contact repulsion.  The one pair function of both neighbour loops
+ * (thaw_water_force_acc over the grid, thaw_water_force_acc_list over a
+ * list), so the two give the same bits.
  */
-THAW_KFN thaw_f3 thaw_water_force_acc(const struct thaw_water_k *k, thaw_u32 i,
-				      const THAW_GLOBAL float *pos, const THAW_GLOBAL float *vel,
-				      const THAW_GLOBAL thaw_u32 *pvq,
-				      const THAW_GLOBAL float *density,
-				      const THAW_GLOBAL float *prho2,
-				      const THAW_GLOBAL thaw_u32 *cell_start,
-				      const THAW_GLOBAL thaw_i32 *cell,
-				      const THAW_GLOBAL thaw_water_u8 *alive)
+THAW_KFN thaw_f3 thaw_water_force_pair(const struct thaw_water_k *k, thaw_u32 i, thaw_u32 j,
+				       thaw_i32 near, thaw_f3 xi, thaw_f3 vi, float pr_i,
+				       float inv_rho_i, thaw_f3 xj, thaw_f3 vj, float m, float pr_j,
+				       float rho_j, thaw_f3 acc)
 {
-	thaw_f3 xi = thaw_f3_load(pos, i), vi = thaw_f3_load(vel, i);
-	float rho_i = density[i], pr_i = prho2[i], inv_rho_i = 1.0f / rho_i;
-	int tension = !(k->flags & THAW_WATER_NO_TENSION);
-	thaw_i32 near = thaw_water_near_walls(k, xi);
-	thaw_f3 acc = thaw_f3_make(0.0f, 0.0f, 0.0f);
-	struct thaw_water_cells it = thaw_water_cells_around(k, xi, 1);
-	for (thaw_i32 c; (c = thaw_water_cells_next(k, xi, k->radius2, &it)) >= 0;) {
-		for (thaw_u32 j = cell_start[c]; j < cell_start[c + 1]; j++) {
-			thaw_f3 xj = thaw_f3_load(pos, j), vj = thaw_f3_load(vel, j);
-			thaw_f3 d = thaw_f3_sub(xi, xj);
-			float r2 = thaw_f3_dot(d, d);
-			if (r2 >= k->radius2 || !thaw_water_in_cell(k, &it, xj))
-				continue;
-			float m = (float)pvq[j] * k->mass_q;
-			float pij = pr_i + prho2[j], nij = inv_rho_i + 1.0f / density[j];
-			/* images: pressure and viscosity, no tension */
-			if (near)
-				acc = thaw_f3_add(acc,
-						  thaw_water_image_force(k, near, xi, vi, xj, vj,
-									 m * pij, m * nij));
-			if (j == i)
-				continue;
-			if (r2 < k->tie2) {
-				d = thaw_water_tie(k, i, j);
-				r2 = thaw_f3_dot(d, d);
-			}
-			float g = thaw_water_grad(k, r2);
-			/* pressure, Eq. 3.13's f_press */
-			acc = thaw_f3_add(acc, thaw_f3_scale(d, m * pij * g));
-			/* viscosity (Morris), Eq. 3.13's f_vis */
-			float visc = m * k->nu * nij * g * (r2 / (r2 + k->eta2));
-			thaw_f3 vij = thaw_f3_sub(vi, vj);
-			acc = thaw_f3_sub(acc, thaw_f3_scale(vij, visc));
-			float r = sqrtf(r2);
-			/* Eq. 3.14, water-water, regularised and tapered */
-			if (tension) {
-				float q = 1.0f - r * k->inv_radius;
-				acc = thaw_f3_sub(
-					acc, thaw_f3_scale(d, k->k_water * q * q / (r2 + k->eps2)));
-			}
-			if (r < k->water_r0) {
-				float vn = thaw_f3_dot(vij, d) / r;
-				float rep = thaw_water_contact(r, k->water_r0, k->water_a,
-							       k->water_damp, vn);
-				acc = thaw_f3_add(acc, thaw_f3_scale(d, rep / r));
-			}
-		}
+	thaw_f3 d = thaw_f3_sub(xi, xj);
+	float r2 = thaw_f3_dot(d, d);
+	float pij = pr_i + pr_j, nij = inv_rho_i + 1.0f / rho_j;
+	/* images: pressure and viscosity, no tension */
+	if (near)
+		acc = thaw_f3_add(
+			acc, thaw_water_image_force(k, near, xi, vi, xj, vj, m * pij, m * nij));
+	if (j == i)
+		return acc;
+	if (r2 < k->tie2) {
+		d = thaw_water_tie(k, i, j);
+		r2 = thaw_f3_dot(d, d);
 	}
+	float g = thaw_water_grad(k, r2);
+	/* pressure, Eq. 3.13's f_press */
+	acc = thaw_f3_add(acc, thaw_f3_scale(d, m * pij * g));
+	/* viscosity (Morris), Eq. 3.13's f_vis */
+	float visc = m * k->nu * nij * g * (r2 / (r2 + k->eta2));
+	thaw_f3 vij = thaw_f3_sub(vi, vj);
+	acc = thaw_f3_sub(acc, thaw_f3_scale(vij, visc));
+	float r = sqrtf(r2);
+	/* Eq. 3.14, water-water, regularised and tapered */
+	if (!(k->flags & THAW_WATER_NO_TENSION)) {
+		float q = 1.0f - r * k->inv_radius;
+		acc = thaw_f3_sub(acc, thaw_f3_scale(d, k->k_water * q * q / (r2 + k->eps2)));
+	}
+	if (r < k->water_r0) {
+		float vn = thaw_f3_dot(vij, d) / r;
+		float rep = thaw_water_contact(r, k->water_r0, k->water_a, k->water_damp, vn);
+		acc = thaw_f3_add(acc, thaw_f3_scale(d, rep / r));
+	}
+	return acc;
+}
+
+/* The rest of Eq. 3.11/3.13 on particle i after its water neighbours
+ * (acc): the ice boundary particles, the walls' contact and gravity. */
+THAW_KFN thaw_f3 thaw_water_force_rest(const struct thaw_water_k *k, thaw_f3 xi, thaw_f3 vi,
+				       float pr_i, float inv_rho_i,
+				       const THAW_GLOBAL thaw_i32 *cell,
+				       const THAW_GLOBAL thaw_water_u8 *alive, thaw_f3 acc)
+{
+	int tension = !(k->flags & THAW_WATER_NO_TENSION);
 	float visc_ice = k->mass_ice * k->nu * (inv_rho_i + 1.0f / k->rho0);
 	struct thaw_water_ices it_ice = thaw_water_ices_around(k, xi, k->radius);
-	for (thaw_f3 d; thaw_water_ices_next(k, cell, alive, xi, &it_ice, &d);) {
+	for (thaw_f3 d; thaw_water_ices_next_within(k, cell, alive, xi, &it_ice, &d);) {
 		float r2 = thaw_f3_dot(d, d);
 		if (r2 >= k->radius2)
 			continue;
@@ -530,6 +692,69 @@ THAW_KFN thaw_f3 thaw_water_force_acc(const struct thaw_water_k *k, thaw_u32 i,
 					      -vn);
 	}
 	return thaw_f3_add(acc, thaw_f3_make(wall[0], wall[1] - k->gravity, wall[2]));
+}
+
+/*
+ * Eq. 3.11/3.13 for particle i: the acceleration from pressure (symmetric
+ * form; ice and walls mirror p_i), Morris viscosity (towards water and the
+ * resting ice), Eq. 3.14 tension, the contact repulsion and gravity, its
+ * water neighbours found through the grid.  With prho2 all zero it is the
+ * non-pressure part DFSPH integrates (shared/water_dfsph.h).
+ */
+THAW_KFN thaw_f3 thaw_water_force_acc(const struct thaw_water_k *k, thaw_u32 i,
+				      const THAW_GLOBAL float *pos, const THAW_GLOBAL float *vel,
+				      const THAW_GLOBAL thaw_u32 *pvq,
+				      const THAW_GLOBAL float *density,
+				      const THAW_GLOBAL float *prho2,
+				      const THAW_GLOBAL thaw_u32 *cell_start,
+				      const THAW_GLOBAL thaw_i32 *cell,
+				      const THAW_GLOBAL thaw_water_u8 *alive)
+{
+	thaw_f3 xi = thaw_f3_load(pos, i), vi = thaw_f3_load(vel, i);
+	float pr_i = prho2[i], inv_rho_i = 1.0f / density[i];
+	thaw_i32 near = thaw_water_near_walls(k, xi);
+	thaw_f3 acc = thaw_f3_make(0.0f, 0.0f, 0.0f);
+	struct thaw_water_nbrs nb = thaw_water_nbrs_around(k, xi);
+	for (thaw_i32 jn; (jn = thaw_water_nbrs_next(k, xi, pos, cell_start, &nb)) >= 0;) {
+		thaw_u32 j = (thaw_u32)jn;
+		thaw_f3 xj = thaw_f3_load(pos, j);
+		acc = thaw_water_force_pair(k, i, j, near, xi, vi, pr_i, inv_rho_i, xj,
+					    thaw_f3_load(vel, j), (float)pvq[j] * k->mass_q,
+					    prho2[j], density[j], acc);
+	}
+	return thaw_water_force_rest(k, xi, vi, pr_i, inv_rho_i, cell, alive, acc);
+}
+
+/*
+ * thaw_water_force_acc from i's neighbour list (lj[i * stride ..], list_n
+ * of them: the water neighbours within R in the grid's visiting order, i
+ * itself among them only when it has images), which the density pass
+ * wrote from the same positions: the same terms in the same order, so the
+ * same bits, without the grid walk.  A list longer than stride was not
+ * stored whole: that particle walks the grid.
+ */
+THAW_KFN thaw_f3
+thaw_water_force_acc_list(const struct thaw_water_k *k, thaw_u32 i, thaw_u32 stride,
+			  const THAW_GLOBAL thaw_u32 *list_n, const THAW_GLOBAL thaw_u32 *lj,
+			  const THAW_GLOBAL float *pos, const THAW_GLOBAL float *vel,
+			  const THAW_GLOBAL thaw_u32 *pvq, const THAW_GLOBAL float *density,
+			  const THAW_GLOBAL float *prho2, const THAW_GLOBAL thaw_u32 *cell_start,
+			  const THAW_GLOBAL thaw_i32 *cell, const THAW_GLOBAL thaw_water_u8 *alive)
+{
+	if (list_n[i] > stride)
+		return thaw_water_force_acc(k, i, pos, vel, pvq, density, prho2, cell_start, cell,
+					    alive);
+	thaw_f3 xi = thaw_f3_load(pos, i), vi = thaw_f3_load(vel, i);
+	float pr_i = prho2[i], inv_rho_i = 1.0f / density[i];
+	thaw_i32 near = thaw_water_near_walls(k, xi);
+	thaw_f3 acc = thaw_f3_make(0.0f, 0.0f, 0.0f);
+	for (thaw_u32 e = i * stride, end = e + list_n[i]; e < end; e++) {
+		thaw_u32 j = lj[e];
+		acc = thaw_water_force_pair(k, i, j, near, xi, vi, pr_i, inv_rho_i,
+					    thaw_f3_load(pos, j), thaw_f3_load(vel, j),
+					    (float)pvq[j] * k->mass_q, prho2[j], density[j], acc);
+	}
+	return thaw_water_force_rest(k, xi, vi, pr_i, inv_rho_i, cell, alive, acc);
 }
 
 /* One symplectic Euler step of k->dt from (xi, vi) under acc: the new

@@ -8,12 +8,14 @@ water_cl_src = custom_target('water_cl_src',
   command: [python, embed_py, '--name', 'thaw_water_cl_source',
             '-I', meson.project_source_root() / 'cl', '@INPUT@', '@OUTPUT@'])
 thaw_water_lib = static_library('thaw_water',
-  ['water.c', 'water_step.c', 'water_ref.c', 'water_dfsph.c', 'water_cl.c', 'water_state.c',
-   water_cl_src],
+  ['water.c', 'water_step.c', 'water_ref.c', 'water_dfsph.c', 'water_par.c', 'water_cl.c',
+   'water_state.c', water_cl_src],
   include_directories: thaw_inc,
-  dependencies: [thaw_common_dep, thaw_clctx_dep, thaw_voxel_dep, thaw_thermal_dep, m_dep])
+  dependencies: [thaw_common_dep, thaw_clctx_dep, thaw_voxel_dep, thaw_thermal_dep, m_dep,
+                 threads_dep])
 thaw_water_dep = declare_dependency(link_with: thaw_water_lib, include_directories: thaw_inc,
-  dependencies: [thaw_common_dep, thaw_clctx_dep, thaw_voxel_dep, thaw_thermal_dep, m_dep])
+  dependencies: [thaw_common_dep, thaw_clctx_dep, thaw_voxel_dep, thaw_thermal_dep, m_dep,
+                 threads_dep])
 thaw_tests += [
   ['water_unit', files('../../tests/test_water.c'), 'unit', [thaw_water_dep], []],
   ['water_coast', files('../../tests/test_water_coast.c'), 'unit', [thaw_water_dep], []],

@@ -12,6 +12,7 @@
  */
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "thaw/bench.h"
 #include "thaw/thermal.h"
@@ -71,8 +72,18 @@ static struct thaw_water *bench_water(uint32_t n, const struct bench_box *b,
 struct bench_row {
 	uint32_t n, ice;
 	struct water_timing ref, cl;
+	double ref_cpu_ms; /* the C twin's CPU time, all its threads */
 	int have_ref, have_cl;
 };
+
+/* CPU time of the process, ms: on a machine that others load, the C
+ * twin's cost beside its wall time. */
+static double cpu_ms(void)
+{
+	struct timespec t;
+	clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+	return (double)t.tv_sec * 1e3 + (double)t.tv_nsec * 1e-6;
+}
 
 /* DFSPH: steps of its own dt over steps dt_max (a warm-up call first),
  * timed whole; t->substeps counts the steps. */
@@ -80,16 +91,17 @@ static enum thaw_status
 time_dfsph(enum thaw_status (*run)(void *, const struct thaw_water_k *, float, int,
 				   struct water_dfsph_run *, struct thaw_error *),
 	   void *be, const struct thaw_water *w, const struct thaw_water_k *k, int steps,
-	   struct water_timing *t, struct thaw_error *err)
+	   struct water_timing *t, double *cpu, struct thaw_error *err)
 {
 	struct water_dfsph_run r = {0};
 	enum thaw_status rc = run(be, k, w->dt_max, 1, &r, err);
 	if (rc)
 		return rc;
 	r = (struct water_dfsph_run){.dt_prev = r.dt_prev};
-	double t0 = thaw_now_ms();
+	double t0 = thaw_now_ms(), c0 = cpu_ms();
 	rc = run(be, k, (float)steps * w->dt_max, steps, &r, err);
 	t->sph_ms += thaw_now_ms() - t0;
+	*cpu += cpu_ms() - c0;
 	t->substeps += r.steps;
 	return rc;
 }
@@ -135,7 +147,7 @@ static int bench_one(struct bench_row *row, int steps, struct thaw_cl *cl, int d
 	int dfsph = bench_solver == THAW_WATER_DFSPH;
 	if (do_ref && dfsph) {
 		if (time_dfsph(ref_dfsph, &(struct bench_ref){w, ice}, w, &k, steps, &row->ref,
-			       &err)) {
+			       &row->ref_cpu_ms, &err)) {
 			thaw_error_print(&err, stderr);
 			thaw_water_free(w);
 			fixture_ice_free(ice);
@@ -144,7 +156,9 @@ static int bench_one(struct bench_row *row, int steps, struct thaw_cl *cl, int d
 		row->have_ref = 1;
 	} else if (do_ref) {
 		water_ref_sph(w, ice, &k, 1, NULL); /* warm the caches */
+		double c0 = cpu_ms();
 		water_ref_sph(w, ice, &k, steps, &row->ref);
+		row->ref_cpu_ms = cpu_ms() - c0;
 		row->have_ref = 1;
 	}
 	int rc = 0;
@@ -155,7 +169,7 @@ static int bench_one(struct bench_row *row, int steps, struct thaw_cl *cl, int d
 		if (!w2 || (ice && thaw_thermal_cl_create(cl, ice, &tc, &err)) ||
 		    thaw_water_cl_create(cl, ice, tc ? thaw_thermal_cl_buffers(tc) : NULL, w2, &wc,
 					 &err) ||
-		    (dfsph ? time_dfsph(cl_dfsph, wc, w2, &k, steps, &row->cl, &err)
+		    (dfsph ? time_dfsph(cl_dfsph, wc, w2, &k, steps, &row->cl, &(double){0}, &err)
 			   : (water_cl_sph(wc, &k, 1, &(struct water_timing){0}, &err) ||
 			      water_cl_sph(wc, &k, steps, &row->cl, &err)))) {
 			thaw_error_print(&err, stderr);
@@ -230,8 +244,8 @@ int thaw_bench_water(int argc, char **argv, FILE *out)
 			"# water SPH, ms per substep (1 cm particles at rest, support 2.4 dx)%s\n",
 			ice_n ? ", an ice cube beside the water" : "");
 	fprintf(out, "# CL: %s\n", cl ? thaw_cl_describe(cl) : "none");
-	fprintf(out, "%10s %10s %10s %10s %10s %10s %10s %10s\n", "particles", "ice", "C grid",
-		"C SPH", "C total", "CL grid", "CL SPH", "CL total");
+	fprintf(out, "%10s %10s %10s %10s %10s %10s %10s %10s %10s\n", "particles", "ice", "C grid",
+		"C SPH", "C total", "C CPU", "CL grid", "CL SPH", "CL total");
 	int rc = 0;
 	for (int i = 0; i < ncounts && !rc; i++) {
 		struct bench_row row = {.n = counts[i]};
@@ -245,6 +259,7 @@ int thaw_bench_water(int argc, char **argv, FILE *out)
 		print_ms(out, row.have_ref, row.ref.neighbour_ms, s);
 		print_ms(out, row.have_ref, row.ref.sph_ms, s);
 		print_ms(out, row.have_ref, row.ref.neighbour_ms + row.ref.sph_ms, s);
+		print_ms(out, row.have_ref, row.ref_cpu_ms, s);
 		print_ms(out, row.have_cl, row.cl.neighbour_ms, s);
 		print_ms(out, row.have_cl, row.cl.sph_ms, s);
 		print_ms(out, row.have_cl, row.cl.neighbour_ms + row.cl.sph_ms, s);

@@ -722,12 +722,13 @@ enum thaw_status water_cl_dfsph(struct thaw_water_cl *wc, const struct thaw_wate
 		cl_int cr = clEnqueueFillBuffer(thaw_cl_queue(wc->cl), wc->prho2, &zero,
 						sizeof(zero), 0, (size_t)n * 4, 0, NULL, NULL);
 		if ((rc = thaw_cl_check(cr, "clEnqueueFillBuffer (water DFSPH)", err)) ||
-		    (rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_DF_FORCE], n, err, THAW_CL_ARG(k),
-					 THAW_CL_ARG(n), THAW_CL_ARG(wc->pos[wc->pi]),
-					 THAW_CL_ARG(vel), THAW_CL_ARG(wc->pvq[wc->qi]),
-					 THAW_CL_ARG(wc->density), THAW_CL_ARG(wc->prho2),
-					 THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(b->cell),
-					 THAW_CL_ARG(b->alive), THAW_CL_ARG(df->acc_np))))
+		    (rc = THAW_CL_LAUNCH(
+			     wc->cl, wc->kern[K_DF_FORCE], n, err, THAW_CL_ARG(k), THAW_CL_ARG(n),
+			     THAW_CL_ARG(df->stride), THAW_CL_ARG(df->list_n), THAW_CL_ARG(df->lj),
+			     THAW_CL_ARG(wc->pos[wc->pi]), THAW_CL_ARG(vel),
+			     THAW_CL_ARG(wc->pvq[wc->qi]), THAW_CL_ARG(wc->density),
+			     THAW_CL_ARG(wc->prho2), THAW_CL_ARG(wc->cell_start),
+			     THAW_CL_ARG(b->cell), THAW_CL_ARG(b->alive), THAW_CL_ARG(df->acc_np))))
 			return rc;
 		float v2 = 0.0f;
 		if ((rc = dfsph_speed2(wc, n, dt_prev, &v2, err)))

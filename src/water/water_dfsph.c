@@ -61,6 +61,73 @@ static void follow_sort(float *a, float *tmp, const uint32_t *sorted, uint32_t l
 		memset(a + live, 0, (before - live) * sizeof(float));
 }
 
+/* A step's passes over the particles, as water_par ranges (each writes
+ * only its own particle's slots). */
+struct df_pass {
+	struct thaw_water *w;
+	const struct thaw_water_k *k;
+	const int32_t *cell;
+	const uint8_t *alive;
+	const float *vel; /* the velocities a solve works on */
+	float *pi;
+	int divergence;
+};
+
+static void density_range(void *ctx, uint32_t begin, uint32_t end)
+{
+	const struct df_pass *c = ctx;
+	struct thaw_water *w = c->w;
+	struct thaw_water_work *wk = w->work;
+	for (uint32_t i = begin; i < end; i++)
+		thaw_water_dfsph_density(c->k, i, w->pos, w->vq, wk->cell_start, c->cell, c->alive,
+					 wk->stride, wk->density, wk->factor, wk->nbrs, wk->list_n,
+					 wk->lj, wk->lme, wk->lmh, wk->lb);
+}
+
+static void source_range(void *ctx, uint32_t begin, uint32_t end)
+{
+	const struct df_pass *c = ctx;
+	struct thaw_water_work *wk = c->w->work;
+	for (uint32_t i = begin; i < end; i++)
+		thaw_water_dfsph_source(c->k, i, c->divergence, wk->stride, c->vel, wk->density,
+					wk->nbrs, wk->list_n, wk->lj, wk->lmh, wk->lb, wk->src,
+					c->pi);
+}
+
+static void accel_range(void *ctx, uint32_t begin, uint32_t end)
+{
+	const struct df_pass *c = ctx;
+	struct thaw_water_work *wk = c->w->work;
+	for (uint32_t i = begin; i < end; i++)
+		thaw_f3_store(wk->acc, i,
+			      thaw_water_dfsph_list_accel(i, wk->stride, c->pi, wk->list_n, wk->lj,
+							  wk->lme, wk->lb));
+}
+
+static void relax_range(void *ctx, uint32_t begin, uint32_t end)
+{
+	const struct df_pass *c = ctx;
+	struct thaw_water_work *wk = c->w->work;
+	for (uint32_t i = begin; i < end; i++)
+		thaw_water_dfsph_relax(c->k, i, c->divergence, wk->stride, wk->acc, wk->src,
+				       wk->factor, wk->nbrs, wk->list_n, wk->lj, wk->lmh, wk->lb,
+				       c->pi, wk->err);
+}
+
+/* The non-pressure forces (prho2 all zero) from the density pass's lists. */
+static void force_range(void *ctx, uint32_t begin, uint32_t end)
+{
+	const struct df_pass *c = ctx;
+	struct thaw_water *w = c->w;
+	struct thaw_water_work *wk = w->work;
+	for (uint32_t i = begin; i < end; i++)
+		thaw_f3_store(wk->acc_np, i,
+			      thaw_water_force_acc_list(c->k, i, wk->stride, wk->list_n, wk->lj,
+							w->pos, w->vel, w->vq, wk->density,
+							wk->prho2, wk->cell_start, c->cell,
+							c->alive));
+}
+
 /* Density, factors and neighbour lists ([BK17] Eq. 11); the lists'
  * stride grows to the longest list (once in a while: a pass again).
  * Returns nonzero when the longer lists do not fit in memory. */
@@ -75,12 +142,10 @@ static int density_lists(struct thaw_water *w, const struct thaw_water_k *k, con
 		return 1;
 	for (;;) {
 		uint32_t S = wk->stride, longest = 0;
-		for (uint32_t i = 0; i < n; i++) {
-			thaw_water_dfsph_density(k, i, w->pos, w->vq, wk->cell_start, cell, alive,
-						 S, wk->density, wk->factor, wk->nbrs, wk->list_n,
-						 wk->lj, wk->lme, wk->lmh, wk->lb);
+		struct df_pass c = {w, k, cell, alive, NULL, NULL, 0};
+		water_par(n, density_range, &c);
+		for (uint32_t i = 0; i < n; i++)
 			longest = longest > wk->list_n[i] ? longest : wk->list_n[i];
-		}
 		if (longest <= S)
 			return 0;
 		if (water_dfsph_lists_grow(w, wk->list_slots, longest + longest / 4))
@@ -100,31 +165,20 @@ static int solve(struct thaw_water *w, const struct thaw_water_k *k, const int32
 	float scale = divergence ? k->dt : k->dt * k->dt;
 	float eta = divergence ? w->params.divergence_error * k->rho0 / k->dt
 			       : w->params.density_error * k->rho0;
-	uint32_t S = wk->stride;
-	for (uint32_t i = 0; i < n; i++)
-		thaw_water_dfsph_source(k, i, divergence, S, vel, wk->density, wk->nbrs, wk->list_n,
-					wk->lj, wk->lmh, wk->lb, wk->src, pi);
+	struct df_pass c = {w, k, cell, alive, vel, pi, divergence};
+	water_par(n, source_range, &c);
 	int it = 0;
 	float e;
 	do {
-		for (uint32_t i = 0; i < n; i++)
-			thaw_f3_store(wk->acc, i,
-				      thaw_water_dfsph_list_accel(i, S, pi, wk->list_n, wk->lj,
-								  wk->lme, wk->lb));
-		for (uint32_t i = 0; i < n; i++)
-			thaw_water_dfsph_relax(k, i, divergence, S, wk->acc, wk->src, wk->factor,
-					       wk->nbrs, wk->list_n, wk->lj, wk->lmh, wk->lb, pi,
-					       wk->err);
+		water_par(n, accel_range, &c);
+		water_par(n, relax_range, &c);
 		e = mean_error(wk, n);
 		it++;
 	} while ((it < THAW_WATER_DFSPH_MIN_ITERATIONS || e > eta) &&
 		 it < w->params.max_iterations);
 	/* every acceleration from the final pi before any pi is rescaled
 	 * (one loop doing both read rescaled neighbours: the column sank) */
-	for (uint32_t i = 0; i < n; i++)
-		thaw_f3_store(
-			wk->acc, i,
-			thaw_water_dfsph_list_accel(i, S, pi, wk->list_n, wk->lj, wk->lme, wk->lb));
+	water_par(n, accel_range, &c);
 	for (uint32_t i = 0; i < n; i++)
 		pi[i] *= scale;
 	return it;
@@ -164,11 +218,7 @@ enum thaw_status water_ref_dfsph(struct thaw_water *w, const struct thaw_ice *ic
 						  thaw_f3_scale(thaw_f3_load(wk->acc, i), k.dt)));
 		/* viscosity, Eq. 3.14, contact, gravity: WCSPH's with no pressure */
 		memset(wk->prho2, 0, n * sizeof(float));
-		for (uint32_t i = 0; i < n; i++)
-			thaw_f3_store(wk->acc_np, i,
-				      thaw_water_force_acc(&k, i, w->pos, w->vel, w->vq,
-							   wk->density, wk->prho2, wk->cell_start,
-							   cell, alive));
+		water_par(n, force_range, &(struct df_pass){w, &k, cell, alive, NULL, NULL, 0});
 		k.dt = water_dfsph_dt(w, max_speed2(w, n, dt_prev), left, max_steps - run->steps);
 		for (uint32_t i = 0; i < n; i++)
 			thaw_f3_store(

@@ -146,6 +146,13 @@ enum thaw_status water_step(const struct water_ops *ops, void *be, struct thaw_w
 			    const struct thaw_water_k *base, float dt,
 			    struct thaw_water_stats *stats, struct thaw_error *err);
 
+/* The C twin's passes on every core (water_par.c): fn(ctx, begin, end)
+ * for disjoint ranges covering [0, n), on the pool's threads; each element
+ * must write only its own slots, so the results do not depend on the
+ * split. */
+typedef void (*water_par_fn)(void *ctx, uint32_t begin, uint32_t end);
+void water_par(uint32_t n, water_par_fn fn, void *ctx);
+
 /* C twin: `substeps` SPH substeps of k.dt on w's particles (no virtual
  * water), timing each part into t (may be NULL). */
 void water_ref_sph(struct thaw_water *w, const struct thaw_ice *ice, const struct thaw_water_k *k,

@@ -5,6 +5,7 @@
  * the same sums either way, and the per-cell sort by tag removes the only
  * order the atomics could leave behind.
  */
+#include <stdlib.h>
 #include <string.h>
 
 #include "water_priv.h"
@@ -123,22 +124,91 @@ void water_ref_sort(struct thaw_water *w, const struct thaw_water_k *k)
 	w->count = live;
 }
 
+/* WCSPH's neighbour lists (thaw_water_density_list) for n particles:
+ * list_n for every slot, lj for 1.25 n of stride entries (kept while they
+ * fit).  Without the memory the lists are off (stride 0) and the force
+ * walks the grid: the same bits either way. */
+static void wcsph_lists(struct thaw_water *w, uint32_t n, uint32_t stride)
+{
+	struct thaw_water_work *wk = w->work;
+	if (!wk->list_n && !(wk->list_n = calloc(w->capacity ? w->capacity : 1, sizeof(uint32_t))))
+		return;
+	if (n <= wk->list_slots && stride <= wk->stride)
+		return;
+	uint32_t slots = n + n / 4 < w->capacity ? n + n / 4 : w->capacity;
+	if (slots < wk->list_slots)
+		slots = wk->list_slots;
+	free(wk->lj);
+	wk->lj = malloc((size_t)slots * stride * sizeof(uint32_t));
+	wk->stride = wk->lj ? stride : 0;
+	wk->list_slots = wk->lj ? slots : 0;
+}
+
+/* One substep's passes over the particles, as water_par ranges. */
+struct sph_pass {
+	struct thaw_water *w;
+	const struct thaw_water_k *k;
+	const int32_t *cell;
+	const uint8_t *alive;
+	uint32_t stride;
+};
+
+static void density_range(void *ctx, uint32_t begin, uint32_t end)
+{
+	const struct sph_pass *c = ctx;
+	struct thaw_water_work *wk = c->w->work;
+	for (uint32_t i = begin; i < end; i++)
+		thaw_water_density_list(c->k, i, c->w->pos, c->w->vq, wk->cell_start, c->cell,
+					c->alive, wk->density, wk->prho2, c->stride, wk->list_n,
+					wk->lj);
+}
+
+static void force_range(void *ctx, uint32_t begin, uint32_t end)
+{
+	const struct sph_pass *c = ctx;
+	const struct thaw_water *w = c->w;
+	struct thaw_water_work *wk = w->work;
+	for (uint32_t i = begin; i < end; i++) {
+		thaw_f3 acc = c->stride
+				      ? thaw_water_force_acc_list(c->k, i, c->stride, wk->list_n,
+								  wk->lj, w->pos, w->vel, w->vq,
+								  wk->density, wk->prho2,
+								  wk->cell_start, c->cell, c->alive)
+				      : thaw_water_force_acc(c->k, i, w->pos, w->vel, w->vq,
+							     wk->density, wk->prho2, wk->cell_start,
+							     c->cell, c->alive);
+		thaw_water_advance(c->k, i, thaw_f3_load(w->pos, i), thaw_f3_load(w->vel, i), acc,
+				   wk->pos2, wk->vel2);
+	}
+}
+
 void water_ref_sph(struct thaw_water *w, const struct thaw_ice *ice, const struct thaw_water_k *k,
 		   int substeps, struct water_timing *t)
 {
 	struct thaw_water_work *wk = w->work;
 	const int32_t *cell = ice && ice->count ? ice->cell : no_cell;
 	const uint8_t *alive = ice && ice->count ? ice->alive : no_alive;
+	/* DFSPH's lists are its own (a state of that solver running WCSPH
+	 * substeps, as the benchmark does, walks the grid) */
+	int lists = w->params.solver != THAW_WATER_DFSPH;
 	for (int s = 0; s < substeps; s++) {
 		double t0 = thaw_now_ms();
 		water_ref_sort(w, k);
 		double t1 = thaw_now_ms();
-		for (uint32_t i = 0; i < w->count; i++)
-			thaw_water_density(k, i, w->pos, w->vq, wk->cell_start, cell, alive,
-					   wk->density, wk->prho2);
-		for (uint32_t i = 0; i < w->count; i++)
-			thaw_water_force(k, i, w->pos, w->vel, w->vq, wk->density, wk->prho2,
-					 wk->cell_start, cell, alive, wk->pos2, wk->vel2);
+		uint32_t n = w->count;
+		if (lists)
+			wcsph_lists(w, n, wk->stride ? wk->stride : 64);
+		struct sph_pass c = {w, k, cell, alive,
+				     lists && n <= wk->list_slots ? wk->stride : 0};
+		water_par(n, density_range, &c);
+		water_par(n, force_range, &c);
+		/* a list that did not fit walked the grid; the next substep's
+		 * lists are long enough */
+		uint32_t longest = 0;
+		for (uint32_t i = 0; c.stride && i < n; i++)
+			longest = longest > wk->list_n[i] ? longest : wk->list_n[i];
+		if (longest > c.stride && c.stride)
+			wcsph_lists(w, n, longest + longest / 4);
 		float *f;
 		f = w->pos, w->pos = wk->pos2, wk->pos2 = f;
 		f = w->vel, w->vel = wk->vel2, wk->vel2 = f;
