@@ -65,6 +65,14 @@ static inline float thaw_water_min(float a, float b)
 }
 #endif
 
+/* The C twin inlines the pair functions of the neighbour loops, which
+ * GCC otherwise calls once a neighbour with a dozen arguments. */
+#ifdef __OPENCL_VERSION__
+#define THAW_WATER_HOT
+#else
+#define THAW_WATER_HOT __attribute__((always_inline))
+#endif
+
 /* Flags in struct thaw_water_k and struct thaw_water_params. */
 #define THAW_WATER_NO_TENSION  1 /* drop Eq. 3.14 (validation against inviscid data) */
 #define THAW_WATER_NO_TRANSFER 2 /* no virtual water transfer, creation or absorption */

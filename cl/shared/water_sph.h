@@ -613,10 +613,11 @@ THAW_KFN thaw_f3 thaw_water_image_force(const struct thaw_water_k *k, thaw_i32 n
  * (thaw_water_force_acc over the grid, thaw_water_force_acc_list over a
  * list), so the two give the same bits.
  */
-THAW_KFN thaw_f3 thaw_water_force_pair(const struct thaw_water_k *k, thaw_u32 i, thaw_u32 j,
-				       thaw_i32 near, thaw_f3 xi, thaw_f3 vi, float pr_i,
-				       float inv_rho_i, thaw_f3 xj, thaw_f3 vj, float m, float pr_j,
-				       float rho_j, thaw_f3 acc)
+THAW_WATER_HOT THAW_KFN thaw_f3 thaw_water_force_pair(const struct thaw_water_k *k, thaw_u32 i,
+						      thaw_u32 j, thaw_i32 near, thaw_f3 xi,
+						      thaw_f3 vi, float pr_i, float inv_rho_i,
+						      thaw_f3 xj, thaw_f3 vj, float m, float pr_j,
+						      float rho_j, thaw_f3 acc)
 {
 	thaw_f3 d = thaw_f3_sub(xi, xj);
 	float r2 = thaw_f3_dot(d, d);
