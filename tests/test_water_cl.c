@@ -362,16 +362,19 @@ static void test_coast(struct thaw_cl *cl, int ieee)
 }
 
 /*
- * DFSPH's neighbour lists outgrow their first size on both paths: 1152
- * particles (more than the first 1024 slots) packed at 0.8 dx, so a
- * particle has about twice the 64 neighbours the first stride holds; the
- * paths redo the density pass with longer lists and must still agree.
+ * The neighbour lists outgrow their first size: 1152 particles (more than
+ * the first 1024 slots) packed at 0.8 dx, so a particle has about twice
+ * the 64 neighbours the first stride holds.  DFSPH's paths redo the
+ * density pass with longer lists; WCSPH's C twin walks the grid for a
+ * list that did not fit and grows them for the next substep (its CL path
+ * always walks the grid).  Either way the paths must agree, with the C
+ * twin's passes split over the threads (more than WATER_PAR_MIN).
  */
-static void test_dfsph_lists(struct thaw_cl *cl, int ieee)
+static void test_lists(struct thaw_cl *cl, int ieee)
 {
 	struct thaw_error err = {0};
 	float dx = 0.005f;
-	struct thaw_water_params p = {.solver = THAW_WATER_DFSPH,
+	struct thaw_water_params p = {.solver = solver,
 				      .particle_volume = dx * dx * dx,
 				      .bounds_max = {0.08f, 0.08f, 0.08f}};
 	struct thaw_water *wa = NULL, *wb = NULL;
@@ -403,9 +406,10 @@ static void test_dfsph_lists(struct thaw_cl *cl, int ieee)
 	if (ieee)
 		CHECK(max_pos_diff(wa, wb) <= POS_TOL_IEEE && same_warm_starts(wa, wb));
 	fprintf(stderr,
-		"dfsph, lists grown to %u entries for %u slots: %u particles, max position "
+		"%s, lists grown to %u entries for %u slots: %u particles, max position "
 		"difference %.3g m\n",
-		wa->work->stride, wa->work->list_slots, wa->count, max_pos_diff(wa, wb));
+		solver_name[solver], wa->work->stride, wa->work->list_slots, wa->count,
+		max_pos_diff(wa, wb));
 	thaw_water_cl_destroy(wc);
 	thaw_water_free(wa);
 	thaw_water_free(wb);
@@ -425,9 +429,8 @@ int main(void)
 		test_water_alone(cl, ieee, 0.1f);
 		test_water_alone(cl, ieee, 20.0f);
 		test_coast(cl, ieee);
+		test_lists(cl, ieee);
 	}
-	solver = THAW_WATER_DFSPH;
-	test_dfsph_lists(cl, ieee);
 	thaw_water_cl_destroy(NULL);
 	thaw_cl_destroy(cl);
 	return thaw_test_done();
