@@ -239,9 +239,9 @@ THAW_KFN int thaw_water_in_cell(const struct thaw_water_k *k, const struct thaw_
  * candidate in five of the cells visited is within R, and the test in a
  * sum's inner loop was mispredicted often.
  */
-THAW_KFN thaw_u32 thaw_water_hits(const struct thaw_water_k *k, thaw_f3 xi,
-				  const THAW_GLOBAL float *pos, thaw_u32 begin, thaw_u32 end,
-				  thaw_u32 *hit)
+THAW_WATER_HOT THAW_KFN thaw_u32 thaw_water_hits(const struct thaw_water_k *k, thaw_f3 xi,
+						 const THAW_GLOBAL float *pos, thaw_u32 begin,
+						 thaw_u32 end, thaw_u32 *hit)
 {
 	thaw_u32 m = 0;
 	for (thaw_u32 j = begin; j < end; j++) {
@@ -275,10 +275,10 @@ THAW_KFN struct thaw_water_nbrs thaw_water_nbrs_around(const struct thaw_water_k
 	return nb;
 }
 
-THAW_KFN thaw_i32 thaw_water_nbrs_next(const struct thaw_water_k *k, thaw_f3 xi,
-				       const THAW_GLOBAL float *pos,
-				       const THAW_GLOBAL thaw_u32 *cell_start,
-				       struct thaw_water_nbrs *nb)
+THAW_WATER_HOT THAW_KFN thaw_i32 thaw_water_nbrs_next(const struct thaw_water_k *k, thaw_f3 xi,
+						      const THAW_GLOBAL float *pos,
+						      const THAW_GLOBAL thaw_u32 *cell_start,
+						      struct thaw_water_nbrs *nb)
 {
 	for (;;) {
 		while (nb->h < nb->nh) {
