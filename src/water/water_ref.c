@@ -124,6 +124,10 @@ void water_ref_sort(struct thaw_water *w, const struct thaw_water_k *k)
 	w->count = live;
 }
 
+/* The longest WCSPH list kept: a particle of a pile-up with more
+ * neighbours walks the grid (water at rest has about 58). */
+#define WCSPH_MAX_STRIDE 512u
+
 /* WCSPH's neighbour lists (thaw_water_density_list) for n particles:
  * list_n for every slot, lj for 1.25 n of stride entries (kept while they
  * fit).  Without the memory the lists are off (stride 0) and the force
@@ -131,6 +135,8 @@ void water_ref_sort(struct thaw_water *w, const struct thaw_water_k *k)
 static void wcsph_lists(struct thaw_water *w, uint32_t n, uint32_t stride)
 {
 	struct thaw_water_work *wk = w->work;
+	if (stride > WCSPH_MAX_STRIDE)
+		stride = WCSPH_MAX_STRIDE;
 	if (!wk->list_n && !(wk->list_n = calloc(w->capacity ? w->capacity : 1, sizeof(uint32_t))))
 		return;
 	if (n <= wk->list_slots && stride <= wk->stride)
@@ -207,7 +213,7 @@ void water_ref_sph(struct thaw_water *w, const struct thaw_ice *ice, const struc
 		uint32_t longest = 0;
 		for (uint32_t i = 0; c.stride && i < n; i++)
 			longest = longest > wk->list_n[i] ? longest : wk->list_n[i];
-		if (longest > c.stride && c.stride)
+		if (longest > c.stride && c.stride && c.stride < WCSPH_MAX_STRIDE)
 			wcsph_lists(w, n, longest + longest / 4);
 		float *f;
 		f = w->pos, w->pos = wk->pos2, wk->pos2 = f;
