@@ -8,7 +8,8 @@
  * water_drip (virtual water, once), then per SPH substep: water_keys, the
  * scan (cl/scan.cl), water_scatter, water_sort_cells, water_reorder,
  * water_density, water_force; when the substeps were capped, rounds of the
- * sort and water_coast spend the time left on isolated drops;
+ * sort and the coasting passes spend the time left on free clusters
+ * (drops touching neither ice nor a wall, alone or in groups);
  * water_spheres ends the call.
  *
  * DFSPH (water.solver = dfsph, shared/water_dfsph.h) in place of the
@@ -227,21 +228,88 @@ __kernel void water_spheres(struct thaw_water_k k, uint n, __global const float 
 	thaw_water_sphere(&k, p, pos, pvq, out);
 }
 
-/* Coasting (docs/water.md): one round for an isolated drop, ballistic on
- * the call's time left after the capped substeps; its clock follows the
- * round's sort through sorted[]. */
-__kernel void water_coast(struct thaw_water_k k, __global const float *pos,
-			  __global const float *vel, __global const uint *cell_start,
-			  __global const uint *sorted, __global const int *cell,
-			  __global const uchar *alive, __global const float *clock_in,
-			  __global float *clock_out, __global float *pos_out,
-			  __global float *vel_out, __global uint *counter)
+/* Coasting (docs/water.md, shared/water_coast.h).  Each round's sort is
+ * followed by water_coast_follow (the clocks and, after the first round,
+ * the cluster labels through sorted[]), then water_coast_bound,
+ * water_coast_wall and water_coast.  The first round labels the clusters
+ * (water_coast_anchor, water_coast_link until nothing changes) and sums
+ * them (water_coast_sum) before its passes. */
+__kernel void water_coast_follow(struct thaw_water_k k, __global const uint *cell_start,
+				 __global const uint *sorted, __global const float *clock_in,
+				 __global float *clock_out, __global const uint *label_in,
+				 __global uint *label_out, uint labels)
 {
 	uint i = get_global_id(0);
 	if (i >= cell_start[k.nbuckets])
 		return;
-	clock_out[i] = thaw_water_coast(&k, i, clock_in[sorted[i]], pos, vel, cell_start, cell,
-					alive, pos_out, vel_out, counter);
+	clock_out[i] = clock_in[sorted[i]];
+	label_out[i] = labels ? label_in[sorted[i]] : 0u;
+}
+
+__kernel void water_coast_anchor(struct thaw_water_k k, __global const float *pos,
+				 __global const uint *cell_start, __global const int *cell,
+				 __global const uchar *alive, __global uint *label,
+				 __global uint *counter)
+{
+	uint i = get_global_id(0);
+	if (i >= cell_start[k.nbuckets])
+		return;
+	label[i] = thaw_water_coast_anchor(&k, i, pos, cell, alive, counter);
+}
+
+__kernel void water_coast_link(struct thaw_water_k k, __global const float *pos,
+			       __global const uint *cell_start, __global const uint *label_in,
+			       __global uint *label_out, __global uint *counter)
+{
+	uint i = get_global_id(0);
+	if (i >= cell_start[k.nbuckets])
+		return;
+	label_out[i] = thaw_water_coast_link(&k, i, pos, label_in, cell_start, counter);
+}
+
+__kernel void water_coast_sum(struct thaw_water_k k, __global const uint *cell_start,
+			      __global const uint *label, __global const float *vel,
+			      __global const uint *pvq, __global uint *sums)
+{
+	uint i = get_global_id(0);
+	if (i >= cell_start[k.nbuckets])
+		return;
+	thaw_water_coast_sum(i, label, vel, pvq, sums);
+}
+
+__kernel void water_coast_bound(struct thaw_water_k k, __global const float *pos,
+				__global const uint *cell_start, __global const int *cell,
+				__global const uchar *alive, __global const float *clock,
+				__global const uint *label, __global uint *round)
+{
+	uint i = get_global_id(0);
+	if (i >= cell_start[k.nbuckets])
+		return;
+	thaw_water_coast_bound(&k, i, clock[i], pos, label, cell_start, cell, alive, round);
+}
+
+__kernel void water_coast_wall(struct thaw_water_k k, float remaining, __global const float *pos,
+			       __global const float *vel, __global const uint *cell_start,
+			       __global const float *clock, __global const uint *label,
+			       __global const uint *sums, __global uint *round)
+{
+	uint i = get_global_id(0);
+	if (i >= cell_start[k.nbuckets])
+		return;
+	thaw_water_coast_wall(&k, i, clock[i], remaining, pos, vel, label, sums, round);
+}
+
+__kernel void water_coast(struct thaw_water_k k, float remaining, __global const float *pos,
+			  __global const float *vel, __global const uint *cell_start,
+			  __global const uint *label, __global const uint *sums,
+			  __global const uint *round, __global float *clock,
+			  __global float *pos_out, __global float *vel_out, __global uint *counter)
+{
+	uint i = get_global_id(0);
+	if (i >= cell_start[k.nbuckets])
+		return;
+	clock[i] = thaw_water_coast(&k, i, clock[i], remaining, pos, vel, label, sums, round,
+				    pos_out, vel_out, counter);
 }
 
 /* DFSPH: the warm starts follow the sort (sorted[s] is the slot s came

@@ -29,6 +29,11 @@ metaball_bench = executable('metaball_bench', files('test_metaball.c'),
   include_directories: [thaw_inc, include_directories('.')], dependencies: [m_dep])
 benchmark('metaball_knobs', metaball_bench, args: ['--bench'], timeout: 600)
 
+# No drop floats (issue 13, item 4): the cube and the bunny, small and hot,
+# the water budget swept from 1 to 10^6 substeps a frame, both solvers, C and CL.
+thaw_tests += [['water_float', files('test_water_float.c'), 'validation',
+  [thaw_pipeline_dep], []]]
+
 thaw_test_exes = {}
 foreach t : thaw_tests
   exe = executable('test_' + t[0], t[1],

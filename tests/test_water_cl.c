@@ -244,11 +244,53 @@ static void test_water_alone(struct thaw_cl *cl, int ieee, float xmax)
 	thaw_water_free(wb);
 }
 
+/* Water alone (no ice) in p's box: n particles at pos, vel on both
+ * paths, 20 calls of 10 ms; C and CL must agree bit for bit.  Returns the
+ * drops coasted over the calls (C). */
+static uint32_t coast_alone(struct thaw_cl *cl, int ieee, const struct thaw_water_params *p,
+			    uint32_t n, const float *pos, const float *vel, const char *what)
+{
+	struct thaw_error err = {0};
+	struct thaw_water *wa = NULL, *wb = NULL;
+	struct thaw_water_cl *wc = NULL;
+	uint32_t coasted = 0;
+	CHECK_OK(thaw_water_create(NULL, p, &wa, &err));
+	CHECK_OK(thaw_water_create(NULL, p, &wb, &err));
+	if (!wa || !wb)
+		goto out;
+	CHECK_OK(thaw_water_add(wa, n, pos, vel, NULL, &err));
+	CHECK_OK(thaw_water_add(wb, n, pos, vel, NULL, &err));
+	CHECK_OK(thaw_water_cl_create(cl, NULL, NULL, wb, &wc, &err));
+	if (!wc)
+		goto out;
+	for (int c = 0; c < 20; c++) {
+		struct thaw_water_stats sa, sb;
+		CHECK_OK(thaw_water_step_ref(NULL, wa, 0.01f, &sa, &err));
+		CHECK_OK(thaw_water_cl_step(wc, 0.01f, &sb, &err));
+		if (ieee || c == 0)
+			CHECK(sa.coasted == sb.coasted && sa.coast_rounds == sb.coast_rounds);
+		coasted += sa.coasted;
+	}
+	CHECK_OK(thaw_water_cl_read(wc, wb, &err));
+	if (ieee)
+		CHECK(max_pos_diff(wa, wb) <= POS_TOL_IEEE &&
+		      memcmp(wa->vel, wb->vel, wa->count * 12) == 0 && same_warm_starts(wa, wb));
+	fprintf(stderr,
+		"%s, coast, %s: %u coastings over 20 calls, max position difference %.3g m\n",
+		solver_name[solver], what, coasted, max_pos_diff(wa, wb));
+out:
+	thaw_water_cl_destroy(wc);
+	thaw_water_free(wa);
+	thaw_water_free(wb);
+	return coasted;
+}
+
 /*
  * Coasting (shared/water_coast.h): the ice scene with its drops, but 4
  * substeps a call, so most of each call's 20 ms is spent coasting; and
- * drops alone in the air over 1-substep calls.  The counts, the rounds and
- * the state must agree bit for bit, as for SPH.
+ * drops alone in the air over 1-substep calls; clumps of drops in the air
+ * (clusters).  The counts, the rounds and the state must agree bit for
+ * bit, as for SPH.
  */
 static void test_coast(struct thaw_cl *cl, int ieee)
 {
@@ -321,10 +363,6 @@ static void test_coast(struct thaw_cl *cl, int ieee)
 				       .bounds_max = {0.1f, 0.06f, 0.02f},
 				       .sound_speed = 20.0f,
 				       .max_substeps = 1};
-	CHECK_OK(thaw_water_create(NULL, &p, &wa, &err));
-	CHECK_OK(thaw_water_create(NULL, &p, &wb, &err));
-	if (!wa || !wb)
-		return;
 	float pos[3 * 16], vel[3 * 16];
 	seed = 99u;
 	for (int i = 0; i < 16; i++) {
@@ -334,31 +372,28 @@ static void test_coast(struct thaw_cl *cl, int ieee)
 		for (int a = 0; a < 3; a++)
 			vel[3 * i + a] = (float)(fixture_uniform(&seed) - 0.5);
 	}
-	CHECK_OK(thaw_water_add(wa, 16, pos, vel, NULL, &err));
-	CHECK_OK(thaw_water_add(wb, 16, pos, vel, NULL, &err));
-	CHECK_OK(thaw_water_cl_create(cl, NULL, NULL, wb, &wc, &err));
-	if (!wc)
-		return;
-	coasted = 0;
-	for (int c = 0; c < 20; c++) {
-		struct thaw_water_stats sa, sb;
-		CHECK_OK(thaw_water_step_ref(NULL, wa, 0.01f, &sa, &err));
-		CHECK_OK(thaw_water_cl_step(wc, 0.01f, &sb, &err));
-		if (ieee || c == 0)
-			CHECK(sa.coasted == sb.coasted && sa.coast_rounds == sb.coast_rounds);
-		coasted += sa.coasted;
+	CHECK(coast_alone(cl, ieee, &p, 16, pos, vel, "air") > 0);
+
+	/* clusters: three clumps of 2 x 2 drops 6 mm apart (R = 12 mm), each
+	 * thrown its own way, no drop alone: what coasts, coasts as a cluster
+	 * (the sums' integer atomics, the labels' passes) */
+	seed = 7u;
+	for (int c = 0; c < 3; c++) {
+		float u[3];
+		for (int a = 0; a < 3; a++)
+			u[a] = (float)(fixture_uniform(&seed) - 0.5);
+		u[2] *= 0.1f;
+		for (int i = 0; i < 4; i++) {
+			int j = 4 * c + i;
+			pos[3 * j] = 0.02f + 0.03f * (float)c + 0.006f * (float)(i & 1);
+			pos[3 * j + 1] = 0.035f + 0.006f * (float)(i >> 1);
+			pos[3 * j + 2] = 0.01f;
+			for (int a = 0; a < 3; a++)
+				vel[3 * j + a] =
+					u[a] + (float)(0.02 * (fixture_uniform(&seed) - 0.5));
+		}
 	}
-	CHECK_OK(thaw_water_cl_read(wc, wb, &err));
-	if (ieee)
-		CHECK(max_pos_diff(wa, wb) <= POS_TOL_IEEE &&
-		      memcmp(wa->vel, wb->vel, wa->count * 12) == 0 && same_warm_starts(wa, wb));
-	CHECK(coasted > 0);
-	fprintf(stderr,
-		"%s, coast, air: %u coastings over 20 calls, max position difference %.3g m\n",
-		solver_name[solver], coasted, max_pos_diff(wa, wb));
-	thaw_water_cl_destroy(wc);
-	thaw_water_free(wa);
-	thaw_water_free(wb);
+	CHECK(coast_alone(cl, ieee, &p, 12, pos, vel, "clusters") >= 12);
 }
 
 /*

@@ -322,10 +322,13 @@ static struct thaw_ice *hanging_block(void)
 }
 
 /*
- * (3) A drop within R of another particle, of live ice or in contact with
- * a wall does not coast: it ends exactly as without coasting.  A lone drop
- * in the same box does coast, so the case is not empty; and a drop beside
- * ice that has melted away coasts too (only live ice counts).
+ * (3) A drop within R of live ice or in contact with a wall does not
+ * coast, nor does one joined to those through other drops (a drop 0.8 R
+ * above one resting on the floor): they end exactly as without coasting.
+ * A pair 0.8 R apart in mid-air coasts as one cluster (docs/water.md,
+ * "Coasting free clusters"): both fall to the floor's contact distance,
+ * their separation kept; a lone drop coasts too; and a drop beside ice that
+ * has melted away coasts (only live ice counts).
  */
 static void test_blocked(void)
 {
@@ -338,26 +341,41 @@ static void test_blocked(void)
 	float y_rest = r0 * (1.0f - sqrtf(G / on->work->base.wall_a));
 	for (int c = 0; c < 2; c++) {
 		struct thaw_water *w = c ? off : on;
-		add(w, -0.01f, 0.06f, 0.0f, 0, 0, 0); /* a pair, 0.8 R apart */
-		add(w, -0.01f + rr, 0.06f, 0.0f, 0, 0, 0);
-		add(w, 0.0f, y_rest, 0.01f, 0, 0, 0); /* resting on the floor */
-		add(w, 0.01f, 0.06f, 0.0f, 0, 0, 0);  /* alone: coasts */
+		add(w, -0.012f, 0.06f, 0.0f, 0, 0, 0); /* a pair, 0.8 R apart */
+		add(w, -0.012f + rr, 0.06f, 0.0f, 0, 0, 0);
+		add(w, 0.0f, y_rest, 0.01f, 0, 0, 0);	   /* resting on the floor */
+		add(w, 0.0f, y_rest + rr, 0.01f, 0, 0, 0); /* on the resting one */
+		add(w, 0.012f, 0.06f, 0.0f, 0, 0, 0);	   /* alone: coasts */
 	}
 	struct thaw_water_stats st;
 	CHECK_OK(thaw_water_step_ref(NULL, on, 0.5f, &st, &err));
-	CHECK(st.coasted == 1);
+	CHECK(st.coasted == 3);
 	CHECK_OK(thaw_water_step_ref(NULL, off, 0.5f, &st, &err));
-	CHECK(on->count == 4 && off->count == 4);
-	/* all but the lone drop end bit for bit as without coasting (the
+	CHECK(on->count == 5 && off->count == 5);
+	/* the two on the floor end bit for bit as without coasting (the
 	 * extra sorts may have changed the order) */
 	int same = 0;
 	for (uint32_t i = 0; i < off->count; i++)
 		for (uint32_t j = 0; j < on->count; j++)
 			same += same_particle(off, i, on, j);
-	CHECK(same == 3);
+	CHECK(same == 2);
 	/* the lone one fell to the floor's contact distance */
-	uint32_t a = nearest(on, 0.01f, 0.0f, 0.0f);
-	CHECK(on->pos[3 * a] == 0.01f && on->pos[3 * a + 1] == on->work->base.bmin[1] + r0);
+	float contact = on->work->base.bmin[1] + r0;
+	uint32_t a = nearest(on, 0.012f, 0.0f, 0.0f);
+	CHECK(on->pos[3 * a] == 0.012f && on->pos[3 * a + 1] == contact);
+	/* so did the pair, as one: on the contact plane, as far apart as the
+	 * substeps (the same in both runs) left them */
+	uint32_t p0 = nearest(on, -0.012f, 0.0f, 0.0f), p1 = nearest(on, -0.012f + rr, 0.0f, 0.0f);
+	uint32_t q0 = nearest(off, -0.012f, 0.06f, 0.0f),
+		 q1 = nearest(off, -0.012f + rr, 0.06f, 0.0f);
+	float sep = on->pos[3 * p1] - on->pos[3 * p0],
+	      sep_off = off->pos[3 * q1] - off->pos[3 * q0];
+	fprintf(stderr,
+		"pair: y %.6f and %.6f m (contact %.6f), %.7f R apart (%.7f R without coasting)\n",
+		on->pos[3 * p0 + 1], on->pos[3 * p1 + 1], contact, sep / on->radius,
+		sep_off / on->radius);
+	CHECK(p0 != p1 && on->pos[3 * p0 + 1] == contact && on->pos[3 * p1 + 1] == contact);
+	CHECK(fabsf(sep - sep_off) <= 1e-6f * on->radius);
 	thaw_water_free(on);
 	thaw_water_free(off);
 

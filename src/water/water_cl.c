@@ -29,6 +29,12 @@ enum water_kernel {
 	K_FORCE,
 	K_SPHERES,
 	K_COAST,
+	K_COAST_FOLLOW,
+	K_COAST_ANCHOR,
+	K_COAST_LINK,
+	K_COAST_SUM,
+	K_COAST_BOUND,
+	K_COAST_WALL,
 	K_DF_FOLLOW,
 	K_DF_DENSITY,
 	K_DF_SOURCE,
@@ -58,6 +64,12 @@ static const char *const kernel_names[K_COUNT] = {
 	[K_FORCE] = "water_force",
 	[K_SPHERES] = "water_spheres",
 	[K_COAST] = "water_coast",
+	[K_COAST_FOLLOW] = "water_coast_follow",
+	[K_COAST_ANCHOR] = "water_coast_anchor",
+	[K_COAST_LINK] = "water_coast_link",
+	[K_COAST_SUM] = "water_coast_sum",
+	[K_COAST_BOUND] = "water_coast_bound",
+	[K_COAST_WALL] = "water_coast_wall",
 	[K_DF_FOLLOW] = "water_dfsph_follow",
 	[K_DF_DENSITY] = "water_dfsph_density",
 	[K_DF_SOURCE] = "water_dfsph_source",
@@ -96,8 +108,10 @@ struct thaw_water_cl {
 	cl_mem pos[2], vel[2], pvq[2], ptag[2];
 	int pi, qi; /* which copy holds pos/vel, and vq/tag */
 	cl_mem key, sorted, cell_start, fill, density, prho2, counter, spheres;
-	cl_mem coast_counter;	   /* THAW_WATER_COAST_MOVES, _COASTED */
-	struct thaw_cl_scan *scan; /* of cell_start */
+	cl_mem coast_counter;		/* THAW_WATER_COAST_COUNTERS of them */
+	cl_mem coast_label[2];		/* the cluster labels, and the copy a pass writes */
+	cl_mem coast_sums, coast_round; /* per cluster: THAW_WATER_COAST_SUMS, _ROUND */
+	struct thaw_cl_scan *scan;	/* of cell_start */
 	struct water_cl_dfsph df;
 	struct thaw_water shadow; /* params and counters; no arrays */
 	struct thaw_water_k base;
@@ -115,10 +129,12 @@ void thaw_water_cl_destroy(struct thaw_water_cl *wc)
 	if (!wc)
 		return;
 	thaw_cl_scan_destroy(wc->scan);
-	cl_mem *m[] = {&wc->key,     &wc->sorted,	&wc->cell_start, &wc->fill,
-		       &wc->density, &wc->prho2,	&wc->counter,	 &wc->spheres,
-		       &wc->ice_vq,  &wc->ice_carry,	&wc->ice_delta,	 &wc->ice_flags,
-		       &wc->claim,   &wc->coast_counter};
+	cl_mem *m[] = {
+		&wc->key,	 &wc->sorted,	     &wc->cell_start,	  &wc->fill,
+		&wc->density,	 &wc->prho2,	     &wc->counter,	  &wc->spheres,
+		&wc->ice_vq,	 &wc->ice_carry,     &wc->ice_delta,	  &wc->ice_flags,
+		&wc->claim,	 &wc->coast_counter, &wc->coast_label[0], &wc->coast_label[1],
+		&wc->coast_sums, &wc->coast_round};
 	for (size_t i = 0; i < sizeof(m) / sizeof(m[0]); i++)
 		release(m[i]);
 	struct water_cl_dfsph *df = &wc->df;
@@ -187,7 +203,11 @@ static enum thaw_status make_buffers(struct thaw_water_cl *wc, const struct thaw
 		{cap * 4, NULL, &wc->prho2},
 		{4, NULL, &wc->counter},
 		{cap * 16, NULL, &wc->spheres},
-		{8, NULL, &wc->coast_counter},
+		{4 * THAW_WATER_COAST_COUNTERS, NULL, &wc->coast_counter},
+		{cap * 4, NULL, &wc->coast_label[0]},
+		{cap * 4, NULL, &wc->coast_label[1]},
+		{cap * 4 * THAW_WATER_COAST_SUMS, NULL, &wc->coast_sums},
+		{cap * 4 * THAW_WATER_COAST_ROUND, NULL, &wc->coast_round},
 	};
 	enum thaw_status rc;
 	for (size_t i = 0; i < sizeof(b) / sizeof(b[0]); i++)
@@ -464,44 +484,105 @@ enum thaw_status water_cl_sph(struct thaw_water_cl *wc, const struct thaw_water_
 }
 
 /*
- * Coasting (shared/water_coast.h) on n slots: rounds of the sort and one
- * water_coast pass, the clocks in the density/prho2 buffers (free after the
- * substeps).  Whether a round moved anything is on the device, so each round
- * ends in one blocking read of the two counters; enqueuing all
- * the rounds blind instead would cost 64 sorts a call where one round
- * finds nothing to move.
+ * Coasting (shared/water_coast.h) on n slots: rounds of the sort and the
+ * passes of water_ref.c's coast(), the clocks in the density/prho2 buffers
+ * (free after the substeps), the labels in coast_label.  Whether a round
+ * moved anything is on the device, so each round ends in one blocking
+ * read of the counters, as does each link pass of the first round;
+ * enqueuing all the rounds blind instead would cost 64 sorts a call where
+ * one round finds nothing to move.
  */
 static enum thaw_status coast(struct thaw_water_cl *wc, const struct thaw_water_k *k, cl_uint n,
 			      float remaining, int max_rounds, struct thaw_water_stats *st,
 			      struct thaw_error *err)
 {
 	cl_command_queue q = thaw_cl_queue(wc->cl);
-	cl_mem clock[2] = {wc->density, wc->prho2};
-	int ci = 0;
+	cl_mem clock[2] = {wc->density, wc->prho2}, *label = wc->coast_label;
+	int ci = 0, li = 0;
 	float start = -remaining;
 	cl_int cr = clEnqueueFillBuffer(q, clock[0], &start, sizeof(start), 0, (size_t)n * 4, 0,
 					NULL, NULL);
 	enum thaw_status rc = thaw_cl_check(cr, "clEnqueueFillBuffer (water clock)", err);
-	if (rc || (rc = fill_uint(wc, wc->coast_counter, 0, 2, err)))
+	if (rc || (rc = fill_uint(wc, wc->coast_counter, 0, THAW_WATER_COAST_COUNTERS, err)))
 		return rc;
 	const struct thaw_ice_buffers *b = &wc->ib;
-	cl_uint counter[2] = {0, 0}, moves = 0;
+	cl_uint counter[THAW_WATER_COAST_COUNTERS] = {0}, moves = 0;
 	int rounds = 0;
 	while (rounds < max_rounds) {
 		if ((rc = sort_particles(wc, k, n, err)))
 			return rc;
 		rounds++;
-		int pj = 1 - wc->pi;
-		if ((rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_COAST], n, err, THAW_CL_ARG(*k),
-					 THAW_CL_ARG(wc->pos[wc->pi]), THAW_CL_ARG(wc->vel[wc->pi]),
+		cl_uint follow = rounds > 1;
+		if ((rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_COAST_FOLLOW], n, err, THAW_CL_ARG(*k),
 					 THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(wc->sorted),
-					 THAW_CL_ARG(b->cell), THAW_CL_ARG(b->alive),
 					 THAW_CL_ARG(clock[ci]), THAW_CL_ARG(clock[1 - ci]),
-					 THAW_CL_ARG(wc->pos[pj]), THAW_CL_ARG(wc->vel[pj]),
-					 THAW_CL_ARG(wc->coast_counter))))
+					 THAW_CL_ARG(label[li]), THAW_CL_ARG(label[1 - li]),
+					 THAW_CL_ARG(follow))))
+			return rc;
+		ci = 1 - ci;
+		li = 1 - li;
+		cl_mem pos = wc->pos[wc->pi], vel = wc->vel[wc->pi];
+		if (rounds == 1) {
+			if ((rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_COAST_ANCHOR], n, err,
+						 THAW_CL_ARG(*k), THAW_CL_ARG(pos),
+						 THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(b->cell),
+						 THAW_CL_ARG(b->alive), THAW_CL_ARG(label[li]),
+						 THAW_CL_ARG(wc->coast_counter))))
+				return rc;
+			cr = clEnqueueReadBuffer(q, wc->coast_counter, CL_TRUE, 0, sizeof(counter),
+						 counter, 0, NULL, NULL);
+			if ((rc = thaw_cl_check(cr, "clEnqueueReadBuffer (water coast)", err)))
+				return rc;
+			if (!counter[THAW_WATER_COAST_FREE])
+				break;
+			for (int it = 0; it < THAW_WATER_COAST_LINK_MAX; it++) {
+				cl_uint changed = counter[THAW_WATER_COAST_CHANGED];
+				if ((rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_COAST_LINK], n, err,
+							 THAW_CL_ARG(*k), THAW_CL_ARG(pos),
+							 THAW_CL_ARG(wc->cell_start),
+							 THAW_CL_ARG(label[li]),
+							 THAW_CL_ARG(label[1 - li]),
+							 THAW_CL_ARG(wc->coast_counter))))
+					return rc;
+				li = 1 - li;
+				cr = clEnqueueReadBuffer(q, wc->coast_counter, CL_TRUE, 0,
+							 sizeof(counter), counter, 0, NULL, NULL);
+				if ((rc = thaw_cl_check(cr, "clEnqueueReadBuffer (water coast)",
+							err)))
+					return rc;
+				if (counter[THAW_WATER_COAST_CHANGED] == changed)
+					break;
+			}
+			cl_mem pvq = wc->pvq[wc->qi];
+			if ((rc = fill_uint(wc, wc->coast_sums, 0,
+					    (size_t)n * THAW_WATER_COAST_SUMS, err)) ||
+			    (rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_COAST_SUM], n, err,
+						 THAW_CL_ARG(*k), THAW_CL_ARG(wc->cell_start),
+						 THAW_CL_ARG(label[li]), THAW_CL_ARG(vel),
+						 THAW_CL_ARG(pvq), THAW_CL_ARG(wc->coast_sums))))
+				return rc;
+		}
+		int pj = 1 - wc->pi;
+		if ((rc = fill_uint(wc, wc->coast_round, 0x7f800000u, /* +inf's bits */
+				    (size_t)n * THAW_WATER_COAST_ROUND, err)) ||
+		    (rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_COAST_BOUND], n, err, THAW_CL_ARG(*k),
+					 THAW_CL_ARG(pos), THAW_CL_ARG(wc->cell_start),
+					 THAW_CL_ARG(b->cell), THAW_CL_ARG(b->alive),
+					 THAW_CL_ARG(clock[ci]), THAW_CL_ARG(label[li]),
+					 THAW_CL_ARG(wc->coast_round))) ||
+		    (rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_COAST_WALL], n, err, THAW_CL_ARG(*k),
+					 THAW_CL_ARG(remaining), THAW_CL_ARG(pos), THAW_CL_ARG(vel),
+					 THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(clock[ci]),
+					 THAW_CL_ARG(label[li]), THAW_CL_ARG(wc->coast_sums),
+					 THAW_CL_ARG(wc->coast_round))) ||
+		    (rc = THAW_CL_LAUNCH(wc->cl, wc->kern[K_COAST], n, err, THAW_CL_ARG(*k),
+					 THAW_CL_ARG(remaining), THAW_CL_ARG(pos), THAW_CL_ARG(vel),
+					 THAW_CL_ARG(wc->cell_start), THAW_CL_ARG(label[li]),
+					 THAW_CL_ARG(wc->coast_sums), THAW_CL_ARG(wc->coast_round),
+					 THAW_CL_ARG(clock[ci]), THAW_CL_ARG(wc->pos[pj]),
+					 THAW_CL_ARG(wc->vel[pj]), THAW_CL_ARG(wc->coast_counter))))
 			return rc;
 		wc->pi = pj;
-		ci = 1 - ci;
 		cr = clEnqueueReadBuffer(q, wc->coast_counter, CL_TRUE, 0, sizeof(counter), counter,
 					 0, NULL, NULL);
 		if ((rc = thaw_cl_check(cr, "clEnqueueReadBuffer (water coast)", err)))

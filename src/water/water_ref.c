@@ -226,9 +226,13 @@ void water_ref_sph(struct thaw_water *w, const struct thaw_ice *ice, const struc
 	}
 }
 
-/* Coasting (shared/water_coast.h): rounds of a sort and one pass, until a
- * round moves nothing or max_rounds.  The clocks start at -remaining
- * (not coasted yet) and follow the sort's permutation (sorted[]). */
+/*
+ * Coasting (shared/water_coast.h): rounds of a sort and the three passes,
+ * until a round moves nothing or max_rounds.  The clocks start at
+ * -remaining (not coasted yet) and, with the cluster labels, follow each
+ * sort's permutation (sorted[]); the labels and the clusters' sums are
+ * made once, after the first round's sort.
+ */
 static void coast(struct thaw_water *w, const struct thaw_ice *ice, const struct thaw_water_k *k,
 		  float remaining, int max_rounds, struct thaw_water_stats *st)
 {
@@ -236,24 +240,69 @@ static void coast(struct thaw_water *w, const struct thaw_ice *ice, const struct
 	const int32_t *cell = ice && ice->count ? ice->cell : no_cell;
 	const uint8_t *alive = ice && ice->count ? ice->alive : no_alive;
 	float *clock = wk->density, *clock2 = wk->prho2, *f;
-	for (uint32_t p = 0; p < w->count; p++)
-		clock[p] = -remaining;
-	uint32_t counter[2] = {0, 0}, moves = 0;
+	uint32_t slots = w->count, *u;
+	uint32_t *label = malloc(((size_t)slots + 1) * sizeof(uint32_t));
+	uint32_t *label2 = malloc(((size_t)slots + 1) * sizeof(uint32_t));
+	uint32_t *sums = calloc((size_t)slots * THAW_WATER_COAST_SUMS + 1, sizeof(uint32_t));
+	uint32_t *round = malloc(((size_t)slots * THAW_WATER_COAST_ROUND + 1) * sizeof(uint32_t));
+	uint32_t counter[THAW_WATER_COAST_COUNTERS] = {0}, moves = 0;
 	int rounds = 0;
+	if (!label || !label2 || !sums || !round)
+		goto out; /* no coasting: slow motion, as without it */
+	for (uint32_t p = 0; p < slots; p++)
+		clock[p] = -remaining;
 	while (rounds < max_rounds) {
 		water_ref_sort(w, k);
 		rounds++;
-		for (uint32_t i = 0; i < w->count; i++)
-			clock2[i] = thaw_water_coast(k, i, clock[wk->sorted[i]], w->pos, w->vel,
-						     wk->cell_start, cell, alive, wk->pos2,
-						     wk->vel2, counter);
+		uint32_t n = w->count;
+		for (uint32_t i = 0; i < n; i++) {
+			clock2[i] = clock[wk->sorted[i]];
+			label2[i] = rounds > 1 ? label[wk->sorted[i]] : 0;
+		}
+		f = clock, clock = clock2, clock2 = f;
+		u = label, label = label2, label2 = u;
+		if (rounds == 1) {
+			for (uint32_t i = 0; i < n; i++)
+				label[i] =
+					thaw_water_coast_anchor(k, i, w->pos, cell, alive, counter);
+			if (!counter[THAW_WATER_COAST_FREE])
+				break;
+			for (int it = 0; it < THAW_WATER_COAST_LINK_MAX; it++) {
+				uint32_t changed = counter[THAW_WATER_COAST_CHANGED];
+				for (uint32_t i = 0; i < n; i++)
+					label2[i] = thaw_water_coast_link(k, i, w->pos, label,
+									  wk->cell_start, counter);
+				u = label, label = label2, label2 = u;
+				if (counter[THAW_WATER_COAST_CHANGED] == changed)
+					break;
+			}
+			for (uint32_t i = 0; i < n; i++)
+				thaw_water_coast_sum(i, label, w->vel, w->vq, sums);
+		}
+		uint32_t inf = thaw_water_coast_bits(INFINITY);
+		for (size_t j = 0; j < (size_t)n * THAW_WATER_COAST_ROUND; j++)
+			round[j] = inf;
+		for (uint32_t i = 0; i < n; i++)
+			thaw_water_coast_bound(k, i, clock[i], w->pos, label, wk->cell_start, cell,
+					       alive, round);
+		for (uint32_t i = 0; i < n; i++)
+			thaw_water_coast_wall(k, i, clock[i], remaining, w->pos, w->vel, label,
+					      sums, round);
+		for (uint32_t i = 0; i < n; i++)
+			clock[i] =
+				thaw_water_coast(k, i, clock[i], remaining, w->pos, w->vel, label,
+						 sums, round, wk->pos2, wk->vel2, counter);
 		f = w->pos, w->pos = wk->pos2, wk->pos2 = f;
 		f = w->vel, w->vel = wk->vel2, wk->vel2 = f;
-		f = clock, clock = clock2, clock2 = f;
 		if (counter[THAW_WATER_COAST_MOVES] == moves)
 			break;
 		moves = counter[THAW_WATER_COAST_MOVES];
 	}
+out:
+	free(label);
+	free(label2);
+	free(sums);
+	free(round);
 	st->coasted = counter[THAW_WATER_COAST_COASTED];
 	st->coast_rounds = rounds;
 }
