@@ -376,6 +376,12 @@ static void test_blocked(void)
 		sep_off / on->radius);
 	CHECK(p0 != p1 && on->pos[3 * p0 + 1] == contact && on->pos[3 * p1 + 1] == contact);
 	CHECK(fabsf(sep - sep_off) <= 1e-6f * on->radius);
+	/* and as fast as the lone drop: the pair's forces are along x, so its
+	 * mean falls as a drop does (the cluster's velocity, V0 - g t) */
+	float vy_pair = 0.5f * (on->vel[3 * p0 + 1] + on->vel[3 * p1 + 1]),
+	      vy_lone = on->vel[3 * a + 1];
+	fprintf(stderr, "pair lands at %.5f m/s, the lone drop at %.5f m/s\n", vy_pair, vy_lone);
+	CHECK(fabsf(vy_pair - vy_lone) <= 1e-3f * fabsf(vy_lone));
 	thaw_water_free(on);
 	thaw_water_free(off);
 

@@ -36,7 +36,7 @@
  * through a new context, as a resume does.
  *
  * Without cluster coasting (isolated drops only, as before) the raised
- * cube floats at budgets 1 and 120 with WCSPH and the bunny at 1: the
+ * cube and the raised bunny float at budgets 1 and 120 with WCSPH: the
  * table in docs/water.md.  The suite runs budgets up to top_c (C) and
  * top_cl (CL) for its time; "high" runs 10^4 and 10^6 too.
  */
