@@ -50,22 +50,37 @@ static double uniform(unsigned *s)
 	return (lcg(s) & 0xffffff) / 16777216.0;
 }
 
-/* A 16^3 box with a fifth of its cells empty, half its particles at 0 °C
+/* 1: make_box builds a ball of radius 6.5 cells instead, its inside
+ * unmelted, so the surface area's height-function curvature
+ * (cl/shared/thermal.h) holds on part of its surface. */
+static int ball;
+
+/* A 16^3 box with a fifth of its cells empty (or the ball), half its particles at 0 °C
  * with 95-100 % of their latent heat (so many melt within the run), the
  * rest between -30 °C and 0 °C. */
 static struct thaw_ice *make_box(unsigned seed)
 {
 	unsigned char fill[N * N * N];
-	for (int c = 0; c < N * N * N; c++)
-		fill[c] = uniform(&seed) >= 0.2;
+	for (int c = 0; c < N * N * N; c++) {
+		double x = c % N - 7.5, y = c / N % N - 7.5, z = c / (N * N) - 7.5;
+		fill[c] = ball ? x * x + y * y + z * z < 6.5 * 6.5 : uniform(&seed) >= 0.2;
+	}
 	struct thaw_ice *ice = ice_block_new(N, N, N, fill, H, 0.0f);
 	if (!ice)
 		return NULL;
 	double h = ice->h, m = ice->density * h * h * h, et = ice->latent_heat * m;
 	double vd = m / THAW_WATER_DENSITY;
 	for (uint32_t i = 0; i < ice->count; i++) {
-		if (uniform(&seed) < 0.5) {
-			double r = 0.95 + 0.05 * uniform(&seed);
+		/* the ball's inside stays ice, so its columns hold heights */
+		int inner = ball && ice->nbr[6 * i] >= 0 && ice->nbr[6 * i + 1] >= 0 &&
+			    ice->nbr[6 * i + 2] >= 0 && ice->nbr[6 * i + 3] >= 0 &&
+			    ice->nbr[6 * i + 4] >= 0 && ice->nbr[6 * i + 5] >= 0;
+		if (!inner && (ball || uniform(&seed) < 0.5)) {
+			/* the ball's surface: a few nearly melted, the rest up to 10 %, so
+			 * neighbouring heights differ by less than a cell */
+			double u = uniform(&seed), r = 0.95 + 0.05 * uniform(&seed);
+			if (ball)
+				r = u < 0.125 ? 0.97 + 0.03 * uniform(&seed) : 0.1 * uniform(&seed);
 			ice->temperature[i] = T_MELT;
 			ice->latent[i] = (float)(r * et);
 			ice->water[i] = (float)(r * vd);
@@ -242,6 +257,8 @@ int main(void)
 	p.source_count = 2;
 	p.seed = 5u;
 	compare(cl, &p, 31337u, "warm, two sources");
+	ball = 1;
+	compare(cl, &warm, 2024u, "warm, ball");
 	thaw_cl_destroy(cl);
 	return thaw_test_done();
 }

@@ -12,6 +12,7 @@
 
 #include "../src/thermal/thermal_validate.h"
 #include "cltest.h"
+#include "shared/thermal.h"
 #include "thaw/import.h"
 #include "thaw/voxel.h"
 
@@ -27,22 +28,70 @@
 #define SHADOW_TOL  0.02
 #define SHADOW_GRID 1e-3
 /* Half the volume melted at 16 across, against the closed form (measured
- * sphere -6.96 %, cube at 30° +0.84 %, surface; faces -40 %, -35 %): each
+ * sphere -3.77 %, cube at 30° +1.43 %, surface; faces -40 %, -35 %): each
  * held to 1.5 points of the measured, and faces at least 25 % early. */
-#define HALF_SPHERE16 (-0.0696)
-#define HALF_CUBE16   0.0084
+#define HALF_SPHERE16 (-0.0377)
+#define HALF_CUBE16   0.0143
 #define HALF_TOL      0.015
 #define FACES_EARLY   0.25
-/* The last particle gone at 16 across (measured sphere -12.05 %, cube at
- * 30° +0.57 %), held to 1.5 points; the issue's 3 % holds for the turned
- * cubes (at 32: -0.30 % at 30°, -0.44 % at 45°) and is checked on the cube
+/* The last particle gone at 16 across (measured sphere -11.15 %, cube at
+ * 30° +0.83 %), held to 1.5 points; the issue's 3 % holds for the turned
+ * cubes (at 32: +0.48 % at 30°, -0.31 % at 45°) and is checked on the cube
  * at 30° at 32 across, C path (the paths agree bit for bit, test_thermal_cl).
- * The sphere's -12 % (-8.3 % at 32) is the curvature lag of
- * docs/validation.md, section 11, not yet removed. */
-#define ALL_SPHERE16 (-0.1205)
-#define ALL_CUBE16   0.0057
+ * The sphere at 32 across (-5.83 %, -8.29 % before the curvature term) is
+ * held to 1.5 points of the measured: the end, below r = 3-4 h, still runs
+ * early (docs/validation.md, section 11). */
+#define ALL_SPHERE16 (-0.1115)
+#define ALL_CUBE16   0.0083
+#define ALL_SPHERE32 (-0.0583)
 #define ALL_TOL	     0.015
 #define MELT_GOAL    0.03
+/* The height-function curvature (in 1/h): within 0.005 of 2/R on the
+ * sphere with a spread of at most 0.04; on the turned cubes' faces within
+ * 0.05 of 0. */
+#define CURV_TOL  0.005
+#define CURV_SD	  0.04
+#define CURV_FLAT 0.05
+
+/* The height-function curvature (thaw_thermal_curvature) over a body's
+ * unmelted surface particles, the lattice's own normal from the exposed
+ * faces picking the axis: its area-weighted mean and spread where it holds,
+ * and the share of the area where it holds. */
+static void curvature(struct tv_body b, double want, double tol, double sd_max, double share_min)
+{
+	struct thaw_ice *ice = tv_body_new(&b);
+	struct thaw_thermal_k k = {.inv_e_total = 1.0f};
+	double sum = 0.0, sum2 = 0.0, valid = 0.0, all = 0.0;
+	CHECK(ice != NULL);
+	for (int d = 0; d < 3; d++)
+		k.dims[d] = ice->dims[d];
+	for (uint32_t i = 0; i < ice->count; i++) {
+		if (!thaw_thermal_exposed_faces(ice->nbr, i))
+			continue;
+		float ap[2], m[3] = {0.0f, 0.0f, 0.0f}, kappa = 0.0f;
+		int c[3] = {ice->ijk[3 * i], ice->ijk[3 * i + 1], ice->ijk[3 * i + 2]};
+		thaw_thermal_surface_area(&k, i, ice->nbr, ice->ijk, ice->cell, ice->alive,
+					  ice->latent, ap);
+		for (int f = 0; f < 6; f++)
+			if (ice->nbr[6 * i + f] < 0)
+				m[f / 2] += f % 2 ? 1.0f : -1.0f;
+		all += ap[0];
+		if (thaw_thermal_curvature(&k, ice->cell, ice->alive, ice->latent, c, m, &kappa)) {
+			valid += ap[0];
+			sum += ap[0] * kappa;
+			sum2 += ap[0] * kappa * kappa;
+		}
+	}
+	double mean = sum / valid, sd = sqrt(sum2 / valid - mean * mean);
+	fprintf(stderr,
+		"curvature %s %d across at %g°: %.4f (want %.4f), sd %.4f, on %.2f of the area\n",
+		b.shape == TV_SPHERE ? "sphere" : "cube", b.across, b.angle, mean, want, sd,
+		valid / all);
+	CHECK_NEAR(mean, want, tol);
+	CHECK(sd <= sd_max);
+	CHECK(valid / all >= share_min);
+	thaw_ice_free(ice);
+}
 
 static void area(struct thaw_cl *cl, struct tv_body b)
 {
@@ -143,8 +192,9 @@ static void melt(struct thaw_cl *cl, struct tv_body b, double half, double all)
 	CHECK(got[1] < -FACES_EARLY);
 }
 
-/* The goal: the last particle within 3 % of r0 / v at 32 across. */
-static void melt_goal(struct thaw_cl *cl, struct tv_body b)
+/* The last particle at 32 across: the issue's goal, within 3 % of r0 / v
+ * (want 0, tol 0.03), or the measured error held to tol. */
+static void melt_goal(struct thaw_cl *cl, struct tv_body b, double want, double tol)
 {
 	struct thaw_error err = {0};
 	struct tv_melt m = {.body = b,
@@ -158,12 +208,23 @@ static void melt_goal(struct thaw_cl *cl, struct tv_body b)
 		cl ? "CL" : "C ", b.shape == TV_SPHERE ? "sphere" : "cube", b.across, b.angle,
 		m.t_melt, m.t_exact, 100.0 * (m.t_melt / m.t_exact - 1.0));
 	CHECK(m.t_melt > 0.0);
-	CHECK_NEAR(m.t_melt / m.t_exact, 1.0, MELT_GOAL);
+	CHECK_NEAR(m.t_melt / m.t_exact - 1.0, want, tol);
 }
 
 int main(void)
 {
 	struct thaw_cl *cl = thaw_test_cl();
+	/* 2/R on the sphere (measured 0.1276 and 0.0628 at 32 and 64 across,
+	 * spread 0.022 and 0.024, on 60 % and 85 % of the area), 0 on the turned
+	 * cubes' faces (0.0042 and 0.0369, spread 0.03 and 0.10, on 49 % and
+	 * 54 %), exactly 0 on a box on the axes (on 66 %). */
+	curvature((struct tv_body){TV_SPHERE, 32, 0.0f, 0.1f, 260.0f}, 2.0 / 16, CURV_TOL, CURV_SD,
+		  0.5);
+	curvature((struct tv_body){TV_SPHERE, 64, 0.0f, 0.1f, 260.0f}, 2.0 / 32, CURV_TOL, CURV_SD,
+		  0.75);
+	curvature((struct tv_body){TV_CUBE, 32, 30.0f, 0.1f, 260.0f}, 0.0, CURV_FLAT, 0.1, 0.4);
+	curvature((struct tv_body){TV_CUBE, 32, 45.0f, 0.1f, 260.0f}, 0.0, CURV_FLAT, 0.15, 0.4);
+	curvature((struct tv_body){TV_CUBE, 32, 0.0f, 0.1f, 260.0f}, 0.0, 0.0, 0.0, 0.5);
 	for (int pass = 0; pass < 2; pass++) {
 		struct thaw_cl *c = pass ? cl : NULL;
 		if (pass && !c)
@@ -182,8 +243,12 @@ int main(void)
 		     ALL_SPHERE16);
 		melt(c, (struct tv_body){TV_CUBE, 16, 30.0f, 0.1f, 272.15f}, HALF_CUBE16,
 		     ALL_CUBE16);
-		if (!pass)
-			melt_goal(NULL, (struct tv_body){TV_CUBE, 32, 30.0f, 0.1f, 272.15f});
+		if (!pass) {
+			melt_goal(NULL, (struct tv_body){TV_CUBE, 32, 30.0f, 0.1f, 272.15f}, 0.0,
+				  MELT_GOAL);
+			melt_goal(NULL, (struct tv_body){TV_SPHERE, 32, 0.0f, 0.1f, 272.15f},
+				  ALL_SPHERE32, ALL_TOL);
+		}
 	}
 	thaw_cl_destroy(cl);
 	return thaw_test_done();

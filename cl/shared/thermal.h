@@ -45,6 +45,11 @@ typedef uint8_t thaw_thermal_u8;
  * exponent p of (1 - f)^p: 2/3 is a lone cube's, the most convex a
  * lattice particle is (float sums may overshoot it by an ulp). */
 #define THAW_AREA_P_MAX (2.0f / 3.0f)
+/* The curvature's height function (thaw_thermal_curvature): (2W + 1)^2
+ * columns of 2 (2W + 1) + 1 cells, W = 3; neighbouring columns may differ by
+ * at most one cell (a steeper surface is another axis's). */
+#define THAW_CURV_W    3
+#define THAW_CURV_JUMP 1
 
 /* Per-call constants, filled by the host's one setup function
  * (src/thermal/thermal.c) for both paths.  4-byte members only, so the
@@ -177,6 +182,130 @@ THAW_KFN float thaw_thermal_half_turn(const float *n, const float *m)
 	return sqrtf((1.0f - cphi) / (1.0f + cphi));
 }
 
+/* Ice fraction of lattice cell p: 1 - E_ratio of a live particle (Eq.
+ * 3.8), 0 for air and past the lattice. */
+THAW_KFN float thaw_thermal_ice_fraction(const struct thaw_thermal_k *k,
+					 const THAW_GLOBAL thaw_i32 *cell,
+					 const THAW_GLOBAL thaw_thermal_u8 *alive,
+					 const THAW_GLOBAL float *latent, const int *p)
+{
+	if (!thaw_thermal_ice_at(k, cell, alive, p[0], p[1], p[2]))
+		return 0.0f;
+	thaw_i32 j = cell[(p[2] * k->dims[1] + p[1]) * k->dims[0] + p[0]];
+	float r = latent[j] * k->inv_e_total;
+	return r >= 1.0f ? 0.0f : r <= 0.0f ? 1.0f : 1.0f - r;
+}
+
+/* Volume-of-fluid height of the column through c + u e_b + v e_e (b, e
+ * the axes after a) along s e_a: the sum of the ice fractions of its cells
+ * t = -L..L (L = 2 THAW_CURV_W + 1).  1 when the column crosses the surface:
+ * it starts in ice and ends in air. */
+THAW_KFN int thaw_thermal_column(const struct thaw_thermal_k *k, const THAW_GLOBAL thaw_i32 *cell,
+				 const THAW_GLOBAL thaw_thermal_u8 *alive,
+				 const THAW_GLOBAL float *latent, const int *c, int a, int s, int u,
+				 int v, float *height, int *cells)
+{
+	const int len = 2 * THAW_CURV_W + 1;
+	int b = (a + 1) % 3, e = (a + 2) % 3;
+	float sum = 0.0f;
+	int ok = 1, n = 0;
+	for (int t = -len; t <= len; t++) {
+		int p[3] = {c[0], c[1], c[2]};
+		p[a] += s * t;
+		p[b] += u;
+		p[e] += v;
+		float fr = thaw_thermal_ice_fraction(k, cell, alive, latent, p);
+		int ice = thaw_thermal_ice_at(k, cell, alive, p[0], p[1], p[2]);
+		if (t == -len && !ice)
+			ok = 0;
+		n += ice;
+		if (t == len && fr != 0.0f)
+			ok = 0;
+		sum += fr;
+	}
+	*height = sum;
+	*cells = n;
+	return ok;
+}
+
+/*
+ * The mean curvature kappa = div n (outward n, in 1/h: 2/R on a sphere of
+ * R cells) of the ice surface at cell c, from a volume-of-fluid height
+ * function (Cummins, Francois & Kothe 2005; Popinet 2009): along the axis
+ * a of the normal m's largest component (the others in turn where that
+ * fails), the heights H(u, v) of the (2W + 1)^2 columns around c, W =
+ * THAW_CURV_W; a quadratic fitted to them by least squares (on the
+ * product grid its moments decouple); kappa = -(H_uu (1 + H_v^2) + H_vv
+ * (1 + H_u^2) - 2 H_uv H_u H_v) / (1 + H_u^2 + H_v^2)^(3/2).  An axis
+ * fails where a column does not cross the surface or two neighbouring
+ * columns differ by more than THAW_CURV_JUMP: the stencil reaches a body's
+ * edge or corner, or a body thinner than it.  Returns 0 where every axis
+ * fails (*kappa untouched).
+ */
+THAW_KFN int thaw_thermal_curvature(const struct thaw_thermal_k *k,
+				    const THAW_GLOBAL thaw_i32 *cell,
+				    const THAW_GLOBAL thaw_thermal_u8 *alive,
+				    const THAW_GLOBAL float *latent, const int *c, const float *m,
+				    float *kappa)
+{
+	const int w = THAW_CURV_W;
+	float am[3], hs[2 * THAW_CURV_W + 1][2 * THAW_CURV_W + 1];
+	int hn[2 * THAW_CURV_W + 1][2 * THAW_CURV_W + 1];
+	int order[3] = {0, 1, 2};
+	for (int d = 0; d < 3; d++)
+		am[d] = m[d] < 0.0f ? -m[d] : m[d];
+	for (int x = 0; x < 2; x++)
+		for (int y = 0; y < 2 - x; y++)
+			if (am[order[y + 1]] > am[order[y]]) {
+				int t = order[y];
+				order[y] = order[y + 1];
+				order[y + 1] = t;
+			}
+	for (int o = 0; o < 3; o++) {
+		int a = order[o], s = m[a] > 0.0f ? 1 : -1, ok = 1;
+		if (am[a] == 0.0f)
+			break;
+		for (int u = -w; u <= w && ok; u++)
+			for (int v = -w; v <= w && ok; v++)
+				ok = thaw_thermal_column(k, cell, alive, latent, c, a, s, u, v,
+							 &hs[u + w][v + w], &hn[u + w][v + w]);
+		for (int u = 0; u <= 2 * w && ok; u++)
+			for (int v = 0; v < 2 * w && ok; v++) {
+				int d1 = hn[u][v + 1] - hn[u][v], d2 = hn[v + 1][u] - hn[v][u];
+				ok = d1 <= THAW_CURV_JUMP && d1 >= -THAW_CURV_JUMP &&
+				     d2 <= THAW_CURV_JUMP && d2 >= -THAW_CURV_JUMP;
+			}
+		if (!ok)
+			continue;
+		/* grid moments: sum u^2, sum (u^2 - mean u^2)^2, per axis */
+		float n = (float)(2 * w + 1), mean2 = 0.0f, m2 = 0.0f, m4 = 0.0f;
+		for (int u = -w; u <= w; u++)
+			mean2 += (float)(u * u);
+		mean2 = mean2 / n;
+		float su = 0.0f, sv = 0.0f, suv = 0.0f, suu = 0.0f, svv = 0.0f;
+		for (int u = -w; u <= w; u++) {
+			float fu = (float)u, cu = fu * fu - mean2;
+			m2 += fu * fu;
+			m4 += cu * cu;
+			for (int v = -w; v <= w; v++) {
+				float fv = (float)v, cv = fv * fv - mean2, z = hs[u + w][v + w];
+				su += fu * z;
+				sv += fv * z;
+				suv += fu * fv * z;
+				suu += cu * z;
+				svv += cv * z;
+			}
+		}
+		float hu = su / (m2 * n), hv = sv / (m2 * n), huv = suv / (m2 * m2);
+		float huu = 2.0f * suu / (m4 * n), hvv = 2.0f * svv / (m4 * n);
+		float g = 1.0f + hu * hu + hv * hv;
+		*kappa = -(huu * (1.0f + hv * hv) + hvv * (1.0f + hu * hu) - 2.0f * huv * hu * hv) /
+			 (g * sqrtf(g));
+		return 1;
+	}
+	return 0;
+}
+
 /*
  * Eq. 3.3's dA from the true surface, in faces (h^2), as two numbers:
  * out[0] = a0, the area of the particle's smooth surface, and out[1] = p,
@@ -202,12 +331,21 @@ THAW_KFN float thaw_thermal_half_turn(const float *n, const float *m)
  * (p = 1/2), its corner and a lone particle (2/3) shrink exactly so, the
  * box keeps its shape and its faces recede at one speed; a face without an
  * edge (p = 0) keeps its area.
+ *
+ * On a curved surface the ice delta inside the faces has the area
+ * a0 (1 - kappa delta) to first order, kappa = div n (Steiner's formula for
+ * an inward offset), so where the height function holds
+ * (thaw_thermal_curvature) p = kappa / a0 replaces the edges' term, which
+ * counts part of the same loss; elsewhere (edges, corners, a body thinner
+ * than the stencil) the edges' term stays.  p is clamped to [0, 2/3]: a
+ * concave surface's area would grow, and that is not modelled.
  */
 THAW_KFN void thaw_thermal_surface_area(const struct thaw_thermal_k *k, thaw_u32 i,
 					const THAW_GLOBAL thaw_i32 *nbr,
 					const THAW_GLOBAL thaw_i32 *ijk,
 					const THAW_GLOBAL thaw_i32 *cell,
-					const THAW_GLOBAL thaw_thermal_u8 *alive, float *out)
+					const THAW_GLOBAL thaw_thermal_u8 *alive,
+					const THAW_GLOBAL float *latent, float *out)
 {
 	int c[3] = {ijk[3 * i], ijk[3 * i + 1], ijk[3 * i + 2]};
 	float n[6][3], w[6];
@@ -241,6 +379,18 @@ THAW_KFN void thaw_thermal_surface_area(const struct thaw_thermal_k *k, thaw_u32
 		a1 += w[f] * shrink;
 	}
 	float p = a0 > 0.0f ? a1 / (a0 * a0) : 0.0f;
+	if (a0 > 0.0f) {
+		/* the area-weighted normal picks the height function's axis */
+		float m[3] = {0.0f, 0.0f, 0.0f};
+		for (int f = 0; f < 6; f++)
+			if (w[f] != 0.0f)
+				for (int d = 0; d < 3; d++)
+					m[d] += w[f] * n[f][d];
+		float kappa = 0.0f;
+		if (thaw_thermal_curvature(k, cell, alive, latent, c, m, &kappa))
+			p = kappa / a0; /* the smooth surface's loss replaces the edges' */
+	}
+	p = p < 0.0f ? 0.0f : p;
 	out[0] = a0;
 	out[1] = p > THAW_AREA_P_MAX ? THAW_AREA_P_MAX : p;
 }
@@ -435,7 +585,7 @@ thaw_thermal_gather(const struct thaw_thermal_k *k, THAW_CONSTANT struct thaw_th
 		/* Worked out again only when a removal nearby touched it. */
 		if (dirty[i]) {
 			float ap[2];
-			thaw_thermal_surface_area(k, i, nbr, ijk, cell, alive, ap);
+			thaw_thermal_surface_area(k, i, nbr, ijk, cell, alive, latent, ap);
 			area[2 * i] = ap[0];
 			area[2 * i + 1] = ap[1];
 			dirty[i] = 0;

@@ -113,6 +113,7 @@ struct tv_melt {
 	double t_half, t_half_exact; /* out: s, half the volume gone */
 	double t_90, t_90_exact;     /* out: s, 90 % of the volume gone */
 	double area0;		     /* out: initial dA sum over the smooth area */
+	double rough_half;	     /* out: exposed faces per smooth area at half the volume */
 	double ms;		     /* out: wall time */
 	int particles;		     /* out */
 };

@@ -116,6 +116,28 @@ static double ice_volume(const struct thaw_ice *ice)
 	return v * h * h * h;
 }
 
+/* Exposed faces of the live particles, in h^2: a staircase over a smooth
+ * surface shows |n|_1 of them per unit of its area (1.5 over a sphere). */
+static double exposed_faces(const struct thaw_ice *ice)
+{
+	const int *d = ice->dims;
+	double faces = 0.0;
+	for (uint32_t i = 0; i < ice->count; i++) {
+		if (!ice->alive[i])
+			continue;
+		for (int f = 0; f < 6; f++) {
+			int c[3] = {ice->ijk[3 * i], ice->ijk[3 * i + 1], ice->ijk[3 * i + 2]};
+			c[f / 2] += f % 2 ? 1 : -1;
+			int out = c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= d[0] ||
+				  c[1] >= d[1] || c[2] >= d[2];
+			int32_t j =
+				out ? -1 : ice->cell[((size_t)c[2] * d[1] + c[1]) * d[0] + c[0]];
+			faces += j < 0 || !ice->alive[j];
+		}
+	}
+	return faces;
+}
+
 enum thaw_status tv_melt_run(struct thaw_cl *cl, struct tv_melt *m, struct thaw_error *err)
 {
 	struct thaw_ice *ice = tv_body_new(&m->body);
@@ -158,8 +180,14 @@ enum thaw_status tv_melt_run(struct thaw_cl *cl, struct tv_melt *m, struct thaw_
 			goto out;
 		t += per_call * (double)m->dt;
 		double vol = ice_volume(ice);
-		if (m->t_half < 0.0 && vol <= 0.5 * v0)
+		if (m->t_half < 0.0 && vol <= 0.5 * v0) {
 			m->t_half = t_prev + (t - t_prev) * (v_prev - 0.5 * v0) / (v_prev - vol);
+			/* the smooth body of the volume left, in h^2 */
+			double hh = (double)ice->h * ice->h;
+			m->rough_half = exposed_faces(ice) * hh /
+					(tv_body_area(&m->body) *
+					 pow(vol / tv_body_volume(&m->body), 2.0 / 3.0));
+		}
 		if (m->t_90 < 0.0 && vol <= 0.1 * v0)
 			m->t_90 = t_prev + (t - t_prev) * (v_prev - 0.1 * v0) / (v_prev - vol);
 		v_prev = vol;
