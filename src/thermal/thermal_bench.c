@@ -363,11 +363,14 @@ static void surface_melt(struct bench *b)
 		"s, "
 		"%s path; errors against r(t) = r0 - v t: half and 90 %% of the volume gone, and "
 		"the "
-		"last particle.\n\n"
+		"last particle; the last column is the surface form's exposed faces per smooth "
+		"area "
+		"at half the volume (a smooth staircase's |n|_1: 1.51, 1.52, 1.60).\n\n"
 		"| body | N | particles | half, surface | 90 %%, surface | all, surface | half, "
 		"faces "
-		"| 90 %%, faces | all, faces | closed form (s) | ms |\n"
-		"|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+		"| 90 %%, faces | all, faces | closed form (s) | ms | faces/area at half, surface "
+		"|\n"
+		"|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
 		b->cl ? "CL" : "C");
 	for (size_t k = 0; k < sizeof(bodies) / sizeof(bodies[0]); k++) {
 		double e[RES][6] = {{0}};
@@ -396,7 +399,9 @@ static void surface_melt(struct bench *b)
 				m[0].particles);
 			for (int c = 0; c < 6; c++)
 				fprintf(b->out, " %+.2f %% |", 100.0 * e[r][c]);
-			fprintf(b->out, " %.0f | %.0f |\n", m[0].t_exact, ms);
+			/* exposed faces per smooth area: a smooth staircase's |n|_1 */
+			fprintf(b->out, " %.0f | %.0f | %.3f |\n", m[0].t_exact, ms,
+				m[0].rough_half);
 		}
 		/* order between successive resolutions: log2 of the error ratio */
 		for (int r = 1; r < res; r++) {
@@ -409,7 +414,7 @@ static void surface_melt(struct bench *b)
 				else
 					fprintf(b->out, " – |");
 			}
-			fprintf(b->out, " | |\n");
+			fprintf(b->out, " | | |\n");
 		}
 	}
 }
