@@ -134,6 +134,8 @@ struct thaw_scene_output {
 	int overwrite;	 /* replace another run's frames and stats in dir (--force) */
 	int state_every; /* frames between state files (<dir>/state.thaw); 0 = none */
 	int resume;	 /* go on from dir's state file (--resume) */
+	int mesh;	 /* enum thaw_export_mesh: <dir>/ice_NNNN.<ply|obj|glb> a frame */
+	int particles;	 /* 1: <dir>/water_NNNN.ply a frame (thaw/export.h) */
 };
 
 struct thaw_scene {

@@ -244,6 +244,21 @@ static enum thaw_status frame_geometry_cl(struct run *r, struct thaw_trace_frame
 		goto err_shared;
 	t2 = thaw_now_ms();
 	frame_counts(fr, tris, nsph);
+	if (r->share && r->scene->output.mesh) {
+		/* output.mesh: the soup on the host too, for the exporter */
+		size_t vbytes = frame_bytes(BUF_VERTS, tris, nsph);
+		free(r->verts_host);
+		r->verts_host = malloc(vbytes ? vbytes : 1);
+		if (!r->verts_host)
+			st = thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+		else if (vbytes)
+			st = thaw_cl_check(clEnqueueReadBuffer(q, mem[BUF_VERTS], CL_TRUE, 0,
+							       vbytes, r->verts_host, 0, NULL,
+							       NULL),
+					   "reading the surface back", err);
+		if (st)
+			goto err_shared;
+	}
 	if (r->share) {
 		st = thaw_share_end_cl(r->share, bufs, BUF_COUNT, err);
 		fr->verts = &r->verts.gl;

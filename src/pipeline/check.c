@@ -302,21 +302,41 @@ static enum thaw_status build_ice(struct run *r, struct thaw_run_estimate *e, in
 	return THAW_OK;
 }
 
+int run_frame_file(const char *name, const char *prefix, uint32_t *frame, int *tmp)
+{
+	static const char *const kinds[][2] = {
+		{NULL, ".png"},	  {"ice_", ".ply"},   {"ice_", ".obj"},
+		{"ice_", ".glb"}, {"water_", ".ply"},
+	};
+	size_t n = strlen(name);
+	*tmp = n > 4 && !strcmp(name + n - 4, ".tmp");
+	if (*tmp)
+		n -= 4;
+	for (size_t k = 0; k < sizeof(kinds) / sizeof(kinds[0]); k++) {
+		const char *stem = kinds[k][0] ? kinds[k][0] : prefix;
+		size_t ns = strlen(stem), digits = strspn(name + ns, "0123456789");
+		if (n == ns + 8 && !strncmp(name, stem, ns) && digits == 4 &&
+		    !strncmp(name + ns + 4, kinds[k][1], 4)) {
+			*frame = (uint32_t)atoi(name + ns);
+			return 1;
+		}
+	}
+	return 0;
+}
+
 /* Whether folder dir holds a run's output: stats.jsonl, state.thaw or a
- * frame (<prefix>NNNN.png); the first found is named in found. */
+ * frame's file (run_frame_file); the first found is named in found. */
 static int holds_output(const char *dir, const char *prefix, char found[300])
 {
 	DIR *d = opendir(dir);
 	if (!d)
 		return 0;
-	size_t np = strlen(prefix);
 	int hit = 0;
 	for (struct dirent *e; !hit && (e = readdir(d));) {
-		size_t n = strlen(e->d_name);
+		uint32_t frame;
+		int tmp;
 		hit = !strcmp(e->d_name, "stats.jsonl") || !strcmp(e->d_name, THAW_STATE_FILE) ||
-		      (n == np + 8 && !strncmp(e->d_name, prefix, np) &&
-		       !strcmp(e->d_name + n - 4, ".png") &&
-		       strspn(e->d_name + np, "0123456789") == 4);
+		      (run_frame_file(e->d_name, prefix, &frame, &tmp) && !tmp);
 		if (hit)
 			snprintf(found, 300, "%.299s", e->d_name);
 	}
@@ -415,6 +435,10 @@ enum thaw_status run_prepare(struct run *r, struct thaw_run_estimate *e, struct 
 			bytes + (uint64_t)got.capacity * 4 * sizeof(float) +
 			(uint64_t)thaw_bvh_node_count(got.capacity) * sizeof(struct thaw_bvh_node);
 	}
+	if (s->output.particles && !s->water.enabled)
+		return thaw_error_set(
+			err, THAW_ERR_RANGE, s->path, 0, 0, "output.particles",
+			"water.enabled is false: there are no water particles to write");
 	if ((st = thaw_trace_scene_check(s, err)) || (st = run_state_load(r, err)) ||
 	    (st = dir_check(s, r->state != NULL, err)))
 		return st;

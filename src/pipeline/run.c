@@ -12,6 +12,7 @@
 
 #include "run_priv.h"
 #include "stats.h"
+#include "thaw/export.h"
 #include "thaw/image.h"
 
 /* The stages hand each other raw buffers: their layouts must agree. */
@@ -191,7 +192,48 @@ static enum thaw_status simulate(struct run *r, struct run_sim *m, double *ms,
 	return THAW_OK;
 }
 
-/* Frame f drawn and written: geometry, trace, PNG, the report, stats. */
+/* output.mesh and output.particles: frame f's ice surface, welded, through
+ * assimp, and its water particles, each written whole (thaw/export.h). */
+static enum thaw_status export_frame(struct run *r, const struct thaw_trace_frame *fr, int f,
+				     struct thaw_error *err)
+{
+	const struct thaw_scene *s = r->scene;
+	char path[1400];
+	enum thaw_status st = THAW_OK;
+	if (s->output.mesh) {
+		struct thaw_mesh *mesh = NULL;
+		if ((st = thaw_surface_weld(fr->verts_host, fr->tri_count, &mesh, err)))
+			return st;
+		snprintf(path, sizeof(path), "%s/ice_%04d.%s", s->output.dir, f,
+			 thaw_export_mesh_ext(s->output.mesh));
+		st = thaw_export_mesh(mesh, s->output.mesh, path, err);
+		thaw_mesh_free(mesh);
+		if (st)
+			return st;
+	}
+	if (!s->output.particles || !r->water)
+		return THAW_OK;
+	if ((st = r->physics->sync_host(r, err)))
+		return st;
+	const struct thaw_water *w = r->water;
+	float *ball = malloc(((size_t)w->count * 6 + 1) * sizeof(float));
+	if (!ball)
+		return thaw_error_set(err, THAW_ERR_NOMEM, NULL, 0, 0, NULL, "out of memory");
+	float *radius = ball + 4 * (size_t)w->count, *volume = radius + w->count;
+	uint32_t n = thaw_water_spheres(w, ball, w->count);
+	for (uint32_t i = 0; i < n; i++) {
+		radius[i] = ball[4 * i + 3];
+		volume[i] = (float)w->vq[i] * w->quantum;
+	}
+	struct thaw_export_points pts = {n, w->pos, w->vel, radius, volume};
+	snprintf(path, sizeof(path), "%s/water_%04d.ply", s->output.dir, f);
+	st = thaw_export_particles(&pts, path, err);
+	free(ball);
+	return st;
+}
+
+/* Frame f drawn and written: geometry, trace, PNG, exports, the report,
+ * stats. */
 static enum thaw_status draw(struct run *r, const struct run_sim *m, int f, double *ms,
 			     struct thaw_stats *stats, struct thaw_run_report *rep,
 			     struct thaw_error *err)
@@ -213,6 +255,8 @@ static enum thaw_status draw(struct run *r, const struct run_sim *m, int f, doub
 					       err)))
 			return st;
 	}
+	if ((st = export_frame(r, &fr, f, err)))
+		return st;
 	ms[THAW_STAGE_OUTPUT] = thaw_now_ms() - t4;
 	uint32_t alive = r->ice->count - m->totals.removed;
 	if (f == 0)

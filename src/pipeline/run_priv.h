@@ -95,6 +95,11 @@ struct thaw_water_params run_water_params(const struct thaw_scene *s, const stru
 void run_blame(struct thaw_error *err, const struct thaw_scene *s, const char *key);
 void run_water_blame(struct thaw_error *err, const struct thaw_scene *s);
 
+/* check.c: whether name is one of a run's per-frame files, <prefix>NNNN.png,
+ * ice_NNNN.ply|obj|glb or water_NNNN.ply, or one of those with ".tmp"
+ * after it (*tmp); *frame gets NNNN. */
+int run_frame_file(const char *name, const char *prefix, uint32_t *frame, int *tmp);
+
 /* check.c: everything a run refuses before it writes; r->ice is built. */
 enum thaw_status run_prepare(struct run *r, struct thaw_run_estimate *e, struct thaw_error *err);
 

@@ -410,19 +410,17 @@ enum thaw_status run_state_apply(struct run *r, struct thaw_error *err)
 	return rc;
 }
 
-/* Whether name is <prefix>NNNN.png with NNNN >= frames, or one of the
- * temporaries (<prefix>NNNN.png.tmp, state.thaw.tmp) that a run killed on
- * a file system without O_TMPFILE can leave. */
+/* Whether name is a frame's file (run_frame_file: the PNG and the
+ * exports) of frame frames or later, or one of the temporaries (a frame
+ * file's .tmp, state.thaw.tmp) that a run killed on a file system without
+ * O_TMPFILE can leave. */
 static int stale(const char *name, const char *prefix, uint32_t frames)
 {
-	size_t n = strlen(name), np = strlen(prefix);
+	uint32_t frame;
+	int tmp;
 	if (!strcmp(name, THAW_STATE_FILE ".tmp"))
 		return 1;
-	int tmp = n == np + 12 && !strcmp(name + n - 4, ".tmp");
-	if ((n != np + 8 && !tmp) || strncmp(name, prefix, np) ||
-	    strncmp(name + np + 4, ".png", 4) || strspn(name + np, "0123456789") < 4)
-		return 0;
-	return tmp || (uint32_t)atoi(name + np) >= frames;
+	return run_frame_file(name, prefix, &frame, &tmp) && (tmp || frame >= frames);
 }
 
 enum thaw_status run_state_resume(struct run *r, struct run_sim *m, struct thaw_run_report *rep,

@@ -16,6 +16,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "thaw/export.h"
 #include "thaw/thermal.h"
 #include "thaw/trace.h"
 #include "thaw/voxel.h"
@@ -53,6 +54,14 @@ static const char *const substep_policies[] = {
 	[THAW_SUBSTEP_REFUSE] = "refuse",
 	[THAW_SUBSTEP_REFUSE + 1] = NULL,
 };
+static const char *const mesh_formats[] = {
+	[THAW_EXPORT_MESH_NONE] = "none",   [THAW_EXPORT_MESH_PLY] = "ply",
+	[THAW_EXPORT_MESH_OBJ] = "obj",	    [THAW_EXPORT_MESH_GLTF] = "gltf",
+	[THAW_EXPORT_MESH_GLTF + 1] = NULL,
+};
+
+static const char *const particle_formats[] = {"none", "ply", NULL};
+
 static const char *const water_looks[] = {
 	[THAW_TRACE_WATER_SPHERES] = "spheres",
 	[THAW_TRACE_WATER_METABALLS] = "metaballs",
@@ -290,6 +299,14 @@ const struct scene_key scene_keys[] = {
 	{SEC_OUTPUT, "resume", KT_BOOL, "", D(0), NULL, RANGE(0, 1), AT(thaw_scene_output, resume),
 	 .help = "go on from <dir>/state.thaw, written by a run of this scene (thaw run "
 		 "--resume)"},
+	{SEC_OUTPUT, "mesh", KT_ENUM, "", D(0), "none", RANGE(0, 0), AT(thaw_scene_output, mesh),
+	 .names = mesh_formats,
+	 .help = "the ice surface each frame, welded, with normals, through assimp: "
+		 "<dir>/ice_NNNN.ply (binary), .obj or .glb (gltf: binary glTF 2.0)"},
+	{SEC_OUTPUT, "particles", KT_ENUM, "", D(0), "none", RANGE(0, 0),
+	 AT(thaw_scene_output, particles), .names = particle_formats,
+	 .help = "the water particles each frame: <dir>/water_NNNN.ply, binary, float x y z vx vy "
+		 "vz radius volume (SI)"},
 };
 
 const int scene_key_count = (int)(sizeof(scene_keys) / sizeof(scene_keys[0]));
