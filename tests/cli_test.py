@@ -349,6 +349,11 @@ def main():
             # the fuzzer's: assimp takes the counts across lines
             'lines.off': (b'OFF\n1000000000\n1000000000 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n'
                           b'3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n', '1000000000'),
+            # the fuzzer's: a second vertex element overruns assimp's array
+            'twice.ply': (b'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n'
+                          b'element vertex 4\nproperty float nz\nelement face 1\n'
+                          b'property list uchar int vertex_indices\nend_header\n'
+                          b'0\n1\n2\n0\n0\n0\n0\n3 0 1 2\n', "'vertex' twice"),
         }
         for name, (data, count) in crafted.items():
             with open(os.path.join(tmp, name), 'wb') as f:

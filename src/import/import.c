@@ -139,9 +139,14 @@ err_free:
  * line by line: it must be text (assimp splits lines at a NUL or a form
  * feed too, and loses its place at a NUL), end in end_header, and every
  * element's count must fit in the bytes after it: at least 2 bytes a value
- * in ASCII ("0 "), a scalar's size (a list's count's size) in binary.
+ * in ASCII ("0 "), a scalar's size (a list's count's size) in binary.  An
+ * element name given twice ("element vertex 3" ... "element vertex 4") is
+ * refused too: assimp 5.2's reader then writes past the end of its vertex
+ * array (8 bytes after a 36-byte block, valgrind; glibc aborts in
+ * aiReleaseImport), found by the model fuzzer.
  */
-#define PLY_LINE_MAX 1024
+#define PLY_LINE_MAX	 1024
+#define PLY_ELEMENTS_MAX 64 /* distinct element names remembered */
 
 /* Bytes of one binary PLY scalar type, or 0 when the name is no type. */
 static unsigned ply_type_size(const char *t)
@@ -219,6 +224,8 @@ static enum thaw_status check_ply(FILE *f, const char *path, long size, struct t
 	unsigned long long need = 0; /* body bytes the elements need at least */
 	struct ply_element e;
 	enum thaw_status s;
+	char seen[PLY_ELEMENTS_MAX][64];
+	int nseen = 0;
 
 	memset(&e, 0, sizeof(e));
 	int bad = 0, r = ply_line(f, line, &consumed, &bad); /* "ply" */
@@ -248,6 +255,15 @@ static enum thaw_status check_ply(FILE *f, const char *path, long size, struct t
 		if (n >= 2 && !strcmp(w[0], "format")) {
 			ascii = !strcmp(w[1], "ascii");
 		} else if (n >= 3 && !strcmp(w[0], "element")) {
+			for (int i = 0; i < nseen; i++)
+				if (!strcmp(seen[i], w[1]))
+					return thaw_error_set(
+						err, THAW_ERR_MODEL, path, 0, 0, NULL,
+						"'%s': the PLY header declares element "
+						"'%s' twice",
+						path, w[1]);
+			if (nseen < PLY_ELEMENTS_MAX)
+				snprintf(seen[nseen++], sizeof(seen[0]), "%s", w[1]);
 			snprintf(e.name, sizeof(e.name), "%s", w[1]);
 			e.count = strtoull(w[2], NULL, 10);
 		} else if (n >= 3 && !strcmp(w[0], "property") && e.name[0]) {
