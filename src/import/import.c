@@ -322,57 +322,94 @@ static enum thaw_status check_stl(FILE *f, const char *path, long size, struct t
 }
 
 /*
- * OFF: "OFF" (or COFF, NOFF, STOFF, 4OFF, nOFF...), comments, then "vertices
- * faces edges".  assimp 5.2 reserves what the counts say and reads that
- * many lines whether or not the file holds them: a header claiming 10^9
- * vertices takes over 1.2 GB and 20 s before it gives up.  Every vertex
- * takes at least 3 values and every face one (its corner count), each a
- * digit and a separator in ASCII (binary OFF takes more), so the counts
- * must fit in the bytes after them at 6 a vertex and 2 a face.
+ * OFF: "[ST][C][N][4][n]OFF" (the keyword may be left out), comments, then
+ * "vertices faces edges".  assimp 5.2 reserves what the counts say (12 bytes
+ * a vertex, 16 a face) and reads that many lines whether or not the file
+ * holds them: a header claiming 10^9 vertices takes over 1.2 GB and 20 s
+ * before it gives up.  So the header is read here as assimp reads it
+ * (OFFImporter::InternReadFile): tokens separated by blanks, line ends and
+ * comment lines, the prefixes, "OFF" with nothing needed after it (so
+ * "OFF1" is the keyword and a 1), an optional dimension after "n", then the
+ * counts, each read as assimp's strtoul10 does (decimal digits into an
+ * unsigned 32-bit value, wrapping; no digit reads 0).  Each vertex then
+ * takes at least one digit and a separator per coordinate, each face two
+ * bytes, so the counts must fit in the bytes after them.
  */
+#define OFF_HEAD_MAX 65536 /* bytes of the file the header is looked for in */
+
+static void off_next_token(const char **car, const char *end)
+{
+	while (*car < end &&
+	       (**car == ' ' || **car == '\t' || **car == '\n' || **car == '\r' || **car == '\f'))
+		(*car)++;
+	while (*car < end && **car == '#') {
+		while (*car < end && **car != '\n' && **car != '\r')
+			(*car)++;
+		while (*car < end && (**car == ' ' || **car == '\t' || **car == '\n' ||
+				      **car == '\r' || **car == '\f'))
+			(*car)++;
+	}
+}
+
+static uint32_t off_strtoul10(const char **car, const char *end)
+{
+	uint32_t v = 0;
+	for (; *car < end && **car >= '0' && **car <= '9'; (*car)++)
+		v = v * 10u + (uint32_t)(**car - '0');
+	return v;
+}
+
 static enum thaw_status check_off(FILE *f, const char *path, long size, struct thaw_error *err)
 {
-	char line[PLY_LINE_MAX];
-	long consumed = 0;
-	int bad = 0, r, first = 1, have = 0;
-	unsigned long long counts[2] = {0, 0};
-	/* assimp reads the counts as the next numbers, across lines ("OFF 10",
-	 * then "1000000000 4 0" is 10 vertices and 10^9 faces). */
-	while (have < 2) {
-		r = ply_line(f, line, &consumed, &bad);
-		if (r < 0)
-			return thaw_error_set(
-				err, THAW_ERR_MODEL, path, 0, 0, NULL,
-				"'%s': the OFF header holds a control byte (0x%02x at "
-				"byte %ld)",
-				path, bad, consumed - 1);
-		if (!r)
-			return THAW_OK; /* no counts: assimp refuses it itself */
-		char *p = line + strspn(line, " \t");
-		if (first && *p && *p != '#') {
-			first = 0;
-			/* the keyword, when there is one, may carry counts after it */
-			char *word_end = p + strcspn(p, " \t");
-			if (word_end - p >= 3 && !strncasecmp(word_end - 3, "OFF", 3))
-				p = word_end;
-		}
-		while (have < 2) {
-			p += strspn(p, " \t");
-			if (!*p || *p == '#')
-				break;
-			if (*p < '0' || *p > '9')
-				return THAW_OK; /* not a count: assimp's to refuse */
-			char *e;
-			counts[have++] = strtoull(p, &e, 10);
-			p = e;
-		}
+	static char buf[OFF_HEAD_MAX];
+	size_t got = fread(buf, 1, sizeof(buf), f);
+	for (size_t i = 0; i < got; i++)
+		if (buf[i] == '\0')
+			return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
+					      "'%s': the OFF header holds a control byte (0x00 at "
+					      "byte %zu)",
+					      path, i);
+	const char *car = buf, *end = buf + got;
+	off_next_token(&car, end);
+	int dimension = 0;
+	if (end - car > 2 && car[0] == 'S' && car[1] == 'T')
+		car += 2;
+	if (end - car > 1 && car[0] == 'C')
+		car++;
+	if (end - car > 1 && car[0] == 'N')
+		car++;
+	if (end - car > 1 && car[0] == '4')
+		car++;
+	if (end - car > 1 && car[0] == 'n')
+		car++, dimension = 1;
+	if (end - car > 3 && car[0] == 'O' && car[1] == 'F' && car[2] == 'F') {
+		car += 3;
+	} else {
+		dimension = 0;
+		off_next_token(&car, end);
+		if (end - car < 2 || *car < '0' || *car > '9')
+			return THAW_OK; /* assimp refuses the header itself */
 	}
-	unsigned long long body = (unsigned long long)(size > consumed ? size - consumed : 0) + 1;
-	if (counts[0] > body / 6 || counts[1] > body / 2 || counts[0] * 6 + counts[1] * 2 > body)
+	off_next_token(&car, end);
+	uint32_t dims = 3;
+	if (dimension) {
+		dims = off_strtoul10(&car, end);
+		off_next_token(&car, end);
+		if (dims > 3)
+			return THAW_OK; /* refused by assimp */
+	}
+	off_next_token(&car, end);
+	uint32_t nv = off_strtoul10(&car, end);
+	off_next_token(&car, end);
+	uint32_t nf = off_strtoul10(&car, end);
+	long at = (long)(car - buf);
+	unsigned long long body = (unsigned long long)(size > at ? size - at : 0) + 1;
+	unsigned long long need = (unsigned long long)nv * 2u * (dims ? dims : 1) + 2ull * nf;
+	if (need > body)
 		return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
-				      "'%s': the OFF header claims %llu vertices and %llu faces, "
-				      "more than the %ld bytes after it can hold",
-				      path, counts[0], counts[1], size - consumed);
+				      "'%s': the OFF header claims %u vertices and %u faces, more "
+				      "than the %ld bytes after it can hold",
+				      path, nv, nf, size - at);
 	return THAW_OK;
 }
 
