@@ -479,7 +479,10 @@ enum thaw_status thaw_import_load(const char *path, struct thaw_mesh **out, stru
 	} else if (ext && !strcasecmp(ext, ".stl")) {
 		rewind(f);
 		s = check_stl(f, path, (long)st.st_size, err);
-	} else if (ext && !strcasecmp(ext, ".off")) {
+	} else if ((ext && !strcasecmp(ext, ".off")) || !ext || !aiIsExtensionSupported(ext)) {
+		/* assimp's OFF reader also takes, by content, a file whose
+		 * extension no reader claims: its header is read as OFF's (a
+		 * head that does not parse as one passes untouched) */
 		rewind(f);
 		s = check_off(f, path, (long)st.st_size, err);
 	}
