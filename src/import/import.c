@@ -165,16 +165,28 @@ static unsigned ply_type_size(const char *t)
 }
 
 /* The next header line into buf (cut at PLY_LINE_MAX - 1 bytes): 1, 0 at
- * the end of the file, -1 at a control byte other than a tab or a line end
- * (*bad gets it). */
+ * the end of the file, -1 at a byte that is not printable ASCII, a tab or a
+ * line end (*bad gets it).  A line ends in LF or CR LF; a CR alone is
+ * refused, and so is any byte of 0x80 or more: assimp 5.2's header parser
+ * loops for ever on either (model fuzzer, timeouts of over 120 s). */
 static int ply_line(FILE *f, char *buf, long *consumed, int *bad)
 {
 	int c, n = 0;
 	while ((c = getc(f)) != EOF) {
 		++*consumed;
-		if (c == '\n' || c == '\r')
+		if (c == '\r') {
+			int d = getc(f);
+			if (d == '\n') {
+				++*consumed;
+				c = d;
+			} else {
+				*bad = c;
+				return -1;
+			}
+		}
+		if (c == '\n')
 			break;
-		if ((c < 0x20 && c != '\t') || c == 0x7f) {
+		if ((c < 0x20 && c != '\t') || c >= 0x7f) {
 			*bad = c;
 			return -1;
 		}
@@ -235,8 +247,8 @@ static enum thaw_status check_ply(FILE *f, const char *path, long size, struct t
 		if (r < 0)
 			return thaw_error_set(
 				err, THAW_ERR_MODEL, path, 0, 0, NULL,
-				"'%s': the PLY header holds a control byte (0x%02x at "
-				"byte %ld)",
+				"'%s': the PLY header holds a byte that is not printable "
+				"ASCII (0x%02x at byte %ld)",
 				path, bad, consumed - 1);
 		if (!r)
 			return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
