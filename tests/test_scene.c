@@ -109,7 +109,7 @@ static void test_defaults(void)
 
 /* The built-in scene is the brief's, and agrees with the table's defaults
  * everywhere but its heat source (a file without sources has none), image
- * size and water solver. */
+ * size, water solver and the thermal curvature term. */
 static void test_default_scene(void)
 {
 	struct thaw_scene *d = NULL, *m = NULL;
@@ -143,6 +143,8 @@ static void test_default_scene(void)
 	m->render.height = d->render.height;
 	m->water.solver = d->water.solver;
 	m->water.particle_size = d->water.particle_size;
+	CHECK(m->thermal.curvature && !d->thermal.curvature);
+	m->thermal.curvature = d->thermal.curvature;
 
 	memcpy(m->sources, d->sources, sizeof(m->sources));
 	m->source_count = d->source_count;

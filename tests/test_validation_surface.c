@@ -60,7 +60,7 @@
 static void curvature(struct tv_body b, double want, double tol, double sd_max, double share_min)
 {
 	struct thaw_ice *ice = tv_body_new(&b);
-	struct thaw_thermal_k k = {.inv_e_total = 1.0f};
+	struct thaw_thermal_k k = {.inv_e_total = 1.0f, .curvature = 1};
 	double sum = 0.0, sum2 = 0.0, valid = 0.0, all = 0.0;
 	CHECK(ice != NULL);
 	for (int d = 0; d < 3; d++)
@@ -192,6 +192,24 @@ static void melt(struct thaw_cl *cl, struct tv_body b, double half, double all)
 	CHECK(got[1] < -FACES_EARLY);
 }
 
+/* thermal.curvature = false: the surface form without the curvature term
+ * melts the 16-across sphere's last particle as it did before that term
+ * existed (-12.1 %, docs/validation.md section 11), and with it later. */
+static void melt_no_curvature(struct thaw_cl *cl)
+{
+	struct thaw_error err = {0};
+	struct tv_melt m = {.body = {TV_SPHERE, 16, 0.0f, 0.1f, 272.15f},
+			    .area = THAW_AIR_AREA_SURFACE,
+			    .no_curvature = 1,
+			    .t_air = 293.15f,
+			    .h_air = 100.0f,
+			    .dt = 10.0f};
+	CHECK(tv_melt_run(cl, &m, &err) == THAW_OK);
+	fprintf(stderr, "%s melt sphere 16 across, surface, no curvature: all %+.2f %%\n",
+		cl ? "CL" : "C ", 100.0 * (m.t_melt / m.t_exact - 1.0));
+	CHECK_NEAR(m.t_melt / m.t_exact - 1.0, -0.121, 0.005);
+}
+
 /* The last particle at 32 across: the issue's goal, within 3 % of r0 / v
  * (want 0, tol 0.03), or the measured error held to tol. */
 static void melt_goal(struct thaw_cl *cl, struct tv_body b, double want, double tol)
@@ -241,6 +259,7 @@ int main(void)
 		shadow(c, (struct tv_body){TV_CUBE, 32, 45.0f, 0.1f, 100.0f});
 		melt(c, (struct tv_body){TV_SPHERE, 16, 0.0f, 0.1f, 272.15f}, HALF_SPHERE16,
 		     ALL_SPHERE16);
+		melt_no_curvature(c);
 		melt(c, (struct tv_body){TV_CUBE, 16, 30.0f, 0.1f, 272.15f}, HALF_CUBE16,
 		     ALL_CUBE16);
 		if (!pass) {

@@ -73,6 +73,7 @@ struct thaw_thermal_k {
 	thaw_i32 dims[3];   /* lattice cells */
 	thaw_i32 photons;   /* 1: photon_q[] holds heat for this substep */
 	thaw_i32 air_area;  /* THAW_K_AREA_*: what dA of Eq. 3.3 is */
+	thaw_i32 curvature; /* 1: SURFACE's curvature term (thermal.curvature) */
 };
 
 /* One lattice neighbour of the conduction stencil: cell offset and the
@@ -379,7 +380,7 @@ THAW_KFN void thaw_thermal_surface_area(const struct thaw_thermal_k *k, thaw_u32
 		a1 += w[f] * shrink;
 	}
 	float p = a0 > 0.0f ? a1 / (a0 * a0) : 0.0f;
-	if (a0 > 0.0f) {
+	if (a0 > 0.0f && k->curvature) {
 		/* the area-weighted normal picks the height function's axis */
 		float m[3] = {0.0f, 0.0f, 0.0f};
 		for (int f = 0; f < 6; f++)

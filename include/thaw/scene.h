@@ -111,6 +111,7 @@ struct thaw_scene_thermal {
 	int substep;		   /* 0 auto, 1 refuse a dt past the stability limit */
 	float stability_fraction;  /* substep at most this share of the limit */
 	int air_area;		   /* dA of Eq. 3.3: 0 surface (default), 1 faces (the thesis) */
+	int curvature;		   /* surface: the height-function curvature term (default on) */
 };
 
 /* Meltwater (thesis 3.4-3.5); the full set of knobs is struct

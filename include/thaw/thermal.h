@@ -104,6 +104,8 @@ struct thaw_thermal_params {
 	unsigned first_step;			 /* index of this call's first step, so that a
 						    run split into calls jitters like one call */
 	enum thaw_air_area air_area;		 /* dA of Eq. 3.3; default SURFACE */
+	int no_curvature; /* 1: SURFACE without its curvature term (thermal.curvature =
+			     false; docs/validation.md section 11) */
 };
 
 /* Which heat terms a call ran (struct thaw_thermal_totals.ran_mask). */

@@ -43,6 +43,7 @@ struct thaw_thermal_params thaw_scene_thermal_params(const struct thaw_scene *s)
 		.substep = (enum thaw_substep)s->thermal.substep,
 		.stability_fraction = s->thermal.stability_fraction,
 		.air_area = (enum thaw_air_area)s->thermal.air_area,
+		.no_curvature = !s->thermal.curvature,
 		.sources = s->sources,
 		.source_count = s->source_count,
 		.seed = s->simulation.seed,

@@ -253,6 +253,10 @@ const struct scene_key scene_keys[] = {
 	 AT(thaw_scene_thermal, air_area), .names = air_areas,
 	 .help = "dA of Eq. 3.3: surface (the smooth surface's area, default), faces (the "
 		 "thesis: exposed faces)"},
+	{SEC_THERMAL, "curvature", KT_BOOL, "", D(1), NULL, RANGE(0, 1),
+	 AT(thaw_scene_thermal, curvature),
+	 .help = "air_area = surface: shrink a curved surface's area as its ice recedes "
+		 "(height-function curvature); off, the edges' term alone, which is faster"},
 
 	{SEC_WATER, "enabled", KT_BOOL, "", D(1), NULL, RANGE(0, 1), AT(thaw_scene_water, enabled),
 	 .help = "move melt water over the ice and as SPH particles (3.4-3.5)"},

@@ -171,6 +171,7 @@ enum thaw_status thermal_plan(const struct thermal_material *mat,
 	plan->k.air_coeff = (float)((double)p->air_h * h * h * dt);
 	plan->k.air_area =
 		p->air_area == THAW_AIR_AREA_FACES ? THAW_K_AREA_FACES : THAW_K_AREA_SURFACE;
+	plan->k.curvature = plan->k.air_area == THAW_K_AREA_SURFACE && !p->no_curvature;
 
 	plan->ran = THAW_THERMAL_RAN_PHASE;
 	if (p->air_h > 0.0f)

@@ -9,7 +9,7 @@
 
 /* These cross to the device as raw bytes: 4-byte members only, so C and
  * OpenCL C lay them out alike. */
-_Static_assert(sizeof(struct thaw_thermal_k) == 20 * 4, "thaw_thermal_k layout");
+_Static_assert(sizeof(struct thaw_thermal_k) == 21 * 4, "thaw_thermal_k layout");
 _Static_assert(sizeof(struct thaw_thermal_partial) == 16, "thaw_thermal_partial layout");
 _Static_assert(sizeof(struct thaw_thermal_offset) == 16, "thaw_thermal_offset layout");
 _Static_assert(sizeof(struct thaw_photon_source) == 19 * 4, "thaw_photon_source layout");

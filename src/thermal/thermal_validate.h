@@ -108,6 +108,7 @@ enum thaw_status tv_air_area(struct thaw_cl *cl, struct thaw_ice *ice, enum thaw
 struct tv_melt {
 	struct tv_body body;	     /* in */
 	enum thaw_air_area area;     /* in */
+	int no_curvature;	     /* in: thermal.curvature = false */
 	float t_air, h_air, dt;	     /* in: K, W/(m^2 K), s */
 	double t_melt, t_exact;	     /* out: s, the last particle gone; closed form */
 	double t_half, t_half_exact; /* out: s, half the volume gone */

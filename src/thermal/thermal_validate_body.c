@@ -160,8 +160,11 @@ enum thaw_status tv_melt_run(struct thaw_cl *cl, struct tv_melt *m, struct thaw_
 	m->t_exact = r0 / v;
 	m->t_half_exact = (1.0 - pow(0.5, 1.0 / 3.0)) * r0 / v;
 	m->t_90_exact = (1.0 - pow(0.1, 1.0 / 3.0)) * r0 / v;
-	struct thaw_thermal_params p = {
-		.dt = m->dt, .air_temperature = m->t_air, .air_h = m->h_air, .air_area = m->area};
+	struct thaw_thermal_params p = {.dt = m->dt,
+					.air_temperature = m->t_air,
+					.air_h = m->h_air,
+					.air_area = m->area,
+					.no_curvature = m->no_curvature};
 	int per_call = (int)(m->t_exact / (500.0 * m->dt));
 	if (per_call < 1)
 		per_call = 1;
