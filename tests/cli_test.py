@@ -8,6 +8,7 @@ wording of the message.
 import json
 import os
 import re
+import shutil
 import struct
 import subprocess
 import sys
@@ -374,7 +375,14 @@ def main():
                 b'\0\0' for f in faces),
             'tetra.off': ('OFF\n# a comment\n4 4 6\n' + ''.join('%g %g %g\n' % p for p in v) +
                           ''.join('3 %d %d %d\n' % f for f in faces)).encode(),
+            # an OBJ whose material library is no MTL but a program (the
+            # fuzzer's: assimp's MTL parser crashed on one); thaw lets
+            # assimp open no file of an OBJ's but the OBJ itself
+            'tetra_mtl.obj': ('mtllib prog\n' + ''.join('v %g %g %g\n' % p for p in v) +
+                              ''.join('f %d %d %d\n' % tuple(i + 1 for i in f)
+                                      for f in faces)).encode(),
         }
+        shutil.copy(THAW, os.path.join(tmp, 'prog'))
         for name, data in good.items():
             with open(os.path.join(tmp, name), 'wb') as f:
                 f.write(data)

@@ -17,6 +17,7 @@
 #include <strings.h>
 #include <sys/stat.h>
 
+#include <assimp/cfileio.h>
 #include <assimp/cimport.h>
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
@@ -426,6 +427,91 @@ static enum thaw_status check_off(FILE *f, const char *path, long size, struct t
 }
 
 /*
+ * The files assimp may open.  For an OBJ (or a file assimp reads by its
+ * content, which may be one), the model file alone: an OBJ's other
+ * files are material libraries, thaw reads geometry only, and assimp 5.2's
+ * MTL parser, handed a file that is no MTL ("mtllib m1" naming a binary
+ * that happens to sit beside the model), writes through a wild pointer and
+ * crashes the process (model fuzzer).  A refused open is a missing
+ * material library to assimp: a warning, and the default material.  Other
+ * formats may read the files they name (a glTF's .bin holds its geometry).
+ * The rest is stdio.
+ */
+struct io_policy {
+	int alone; /* an OBJ, or read by content: nothing but itself */
+	dev_t dev; /* the model file's identity */
+	ino_t ino;
+};
+
+static size_t io_read(struct aiFile *f, char *buf, size_t size, size_t count)
+{
+	return fread(buf, size, count, (FILE *)f->UserData);
+}
+
+static size_t io_write(struct aiFile *f, const char *buf, size_t size, size_t count)
+{
+	(void)f, (void)buf, (void)size, (void)count;
+	return 0; /* imports only read */
+}
+
+static size_t io_tell(struct aiFile *f)
+{
+	long at = ftell((FILE *)f->UserData);
+	return at < 0 ? 0 : (size_t)at;
+}
+
+static size_t io_size(struct aiFile *f)
+{
+	struct stat st;
+	return fstat(fileno((FILE *)f->UserData), &st) == 0 ? (size_t)st.st_size : 0;
+}
+
+static enum aiReturn io_seek(struct aiFile *f, size_t offset, enum aiOrigin origin)
+{
+	int whence = origin == aiOrigin_CUR   ? SEEK_CUR
+		     : origin == aiOrigin_END ? SEEK_END
+					      : SEEK_SET;
+	return fseek((FILE *)f->UserData, (long)offset, whence) == 0 ? aiReturn_SUCCESS
+								     : aiReturn_FAILURE;
+}
+
+static void io_flush(struct aiFile *f)
+{
+	(void)f;
+}
+
+static struct aiFile *io_open(struct aiFileIO *io, const char *path, const char *mode)
+{
+	const struct io_policy *pol = (const struct io_policy *)io->UserData;
+	if (strchr(mode, 'w') || strchr(mode, 'a'))
+		return NULL;
+	FILE *fp = fopen(path, "rb");
+	struct stat st;
+	if (fp && pol->alone &&
+	    (fstat(fileno(fp), &st) != 0 || st.st_dev != pol->dev || st.st_ino != pol->ino)) {
+		fclose(fp);
+		return NULL;
+	}
+	struct aiFile *f = fp ? calloc(1, sizeof(*f)) : NULL;
+	if (!f) {
+		if (fp)
+			fclose(fp);
+		return NULL;
+	}
+	*f = (struct aiFile){io_read, io_write, io_tell, io_size, io_seek, io_flush, (char *)fp};
+	return f;
+}
+
+static void io_close(struct aiFileIO *io, struct aiFile *f)
+{
+	(void)io;
+	if (f) {
+		fclose((FILE *)f->UserData);
+		free(f);
+	}
+}
+
+/*
  * Before the post-processing steps: each mesh's primitive types, set again
  * from its faces, and a scene with no face of three corners or more
  * refused.  assimp's readers may flag a type no face has and pass a face of
@@ -514,8 +600,11 @@ enum thaw_status thaw_import_load(const char *path, struct thaw_mesh **out, stru
 	/* Read and validate first (ValidateDataStructure: broken files fail
 	 * here, not later); the properties stay with the import for the steps
 	 * after check_faces. */
+	struct io_policy pol = {!ext || !strcasecmp(ext, ".obj") || !aiIsExtensionSupported(ext),
+				st.st_dev, st.st_ino};
+	struct aiFileIO io = {io_open, io_close, (char *)&pol};
 	const struct aiScene *sc =
-		aiImportFileExWithProperties(path, aiProcess_ValidateDataStructure, NULL, props);
+		aiImportFileExWithProperties(path, aiProcess_ValidateDataStructure, &io, props);
 	aiReleasePropertyStore(props);
 	if (!sc)
 		return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
