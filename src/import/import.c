@@ -254,8 +254,16 @@ static enum thaw_status check_ply(FILE *f, const char *path, long size, struct t
 		if (!r)
 			return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
 					      "'%s': the PLY header has no end_header line", path);
-		char w[3][64] = {"", "", ""};
-		int n = sscanf(line, " %63s %63s %63s", w[0], w[1], w[2]);
+		char w[4][64] = {"", "", "", ""};
+		int n = sscanf(line, " %63s %63s %63s %63s", w[0], w[1], w[2], w[3]);
+		/* "element NAME COUNT" and nothing else: assimp 5.2 loops for
+		 * ever on "element uchar int vertex" (model fuzzer, CI's run) */
+		if (!strcmp(w[0], "element") &&
+		    (n != 3 || !w[2][0] || strspn(w[2], "0123456789") != strlen(w[2])))
+			return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
+					      "'%s': a PLY element line is 'element NAME COUNT', "
+					      "got '%.100s'",
+					      path, line);
 		if (n < 1)
 			continue;
 		if (!strcmp(w[0], "end_header") || !strcmp(w[0], "element")) {
