@@ -256,8 +256,24 @@ static enum thaw_status check_ply(FILE *f, const char *path, long size, struct t
 					      "'%s': the PLY header has no end_header line", path);
 		char w[4][64] = {"", "", "", ""};
 		int n = sscanf(line, " %63s %63s %63s %63s", w[0], w[1], w[2], w[3]);
-		/* "element NAME COUNT" and nothing else: assimp 5.2 loops for
-		 * ever on "element uchar int vertex" (model fuzzer, CI's run) */
+		/* A header line is one of PLY's: assimp 5.2 loops for ever on
+		 * others ("elex_in,ices"), on a malformed format line and on
+		 * "element uchar int vertex" (model fuzzer, CI's runs). */
+		if (n >= 1 && strcmp(w[0], "format") && strcmp(w[0], "comment") &&
+		    strcmp(w[0], "obj_info") && strcmp(w[0], "element") &&
+		    strcmp(w[0], "property") && strcmp(w[0], "end_header"))
+			return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
+					      "'%s': not a PLY header line: '%.100s'", path, line);
+		if (!strcmp(w[0], "format") &&
+		    (n != 3 || strcmp(w[2], "1.0") ||
+		     (strcmp(w[1], "ascii") && strcmp(w[1], "binary_little_endian") &&
+		      strcmp(w[1], "binary_big_endian"))))
+			return thaw_error_set(
+				err, THAW_ERR_MODEL, path, 0, 0, NULL,
+				"'%s': a PLY format line is 'format ascii|"
+				"binary_little_endian|binary_big_endian 1.0', got '%.100s'",
+				path, line);
+		/* "element NAME COUNT" and nothing else */
 		if (!strcmp(w[0], "element") &&
 		    (n != 3 || !w[2][0] || strspn(w[2], "0123456789") != strlen(w[2])))
 			return thaw_error_set(err, THAW_ERR_MODEL, path, 0, 0, NULL,
